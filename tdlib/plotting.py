@@ -1,0 +1,168 @@
+"""Pictures of grid worlds, with matplotlib only.
+
+Cells are drawn at the post's coordinates: cell ``(x, y)`` is centred on the point
+``(x, y)``, so the axes read like the post's figures. ``GridView`` keeps its artists and
+redraws by updating them, which is what makes the step-through widgets fast; the
+``plot_*`` functions are one-shot wrappers for notebook cells.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.colors import LinearSegmentedColormap, TwoSlopeNorm
+from matplotlib.patches import Rectangle
+
+OBSTACLE_COLOUR = "#4d4d4d"
+HIGHLIGHT_COLOUR = "red"
+PATH_OFFSET = 0.25  # the path runs below the printed values, not through them
+# Red for bad, white for zero, green for good.
+VALUE_CMAP = LinearSegmentedColormap.from_list("utility", ["#d7301f", "white", "#1a9850"])
+# Unit arrow components (dx, dy) in the post's coordinates, y up, for UP RIGHT DOWN LEFT.
+_ARROW_XY = ((0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0))
+
+
+class GridView:
+    """A value heat map of a world on one Axes, redrawn in place by ``update``.
+
+    Args:
+        env: a world (``tdlib.worlds.GridWorld``).
+        ax: the Axes to draw on.
+        decimals: digits printed in each cell.
+        limit: the colour scale runs from ``-limit`` to ``+limit`` (0 is white);
+            by default it follows the largest ``|U|`` of each update.
+    """
+
+    def __init__(self, env, ax: Axes, *, decimals: int = 3, limit: float | None = None):
+        self.env, self.ax, self.decimals, self.limit = env, ax, decimals, limit
+        rows, cols = env.n_rows, env.n_cols
+        colormap = VALUE_CMAP.with_extremes(bad=OBSTACLE_COLOUR)
+        self.image = ax.imshow(
+            np.zeros((rows, cols)), cmap=colormap, norm=TwoSlopeNorm(0.0, -1.0, 1.0),
+            extent=(0.5, cols + 0.5, 0.5, rows + 0.5), origin="upper",
+        )
+        ax.set_xticks(range(1, cols + 1))
+        ax.set_yticks(range(1, rows + 1))
+        ax.set_xlabel("x")
+        ax.set_ylabel("y")
+        ax.set_xticks(np.arange(0.5, cols + 1), minor=True)
+        ax.set_yticks(np.arange(0.5, rows + 1), minor=True)
+        ax.grid(which="minor", color="black", linewidth=1)
+        ax.tick_params(which="minor", length=0)
+        self.texts = {}
+        self.shades = {}
+        for s in range(env.n_states):
+            x, y = env.to_cell(s)
+            if env.obstacle[s]:
+                ax.text(x, y, "obstacle", ha="center", va="center", color="white", fontsize=8)
+                continue
+            if env.terminal[s]:
+                reward = env.cell_reward[s]
+                ax.add_patch(Rectangle((x - 0.42, y - 0.42), 0.84, 0.84, fill=False, lw=1.5, ls="--", color="black"))
+                ax.text(x - 0.38, y + 0.36, f"terminal {reward:+g}", fontsize=7, va="top")
+            self.texts[s] = ax.text(x, y, "", ha="center", va="center", fontsize=10)
+            self.shades[s] = ax.add_patch(
+                Rectangle((x - 0.5, y - 0.5), 1, 1, color="grey", alpha=0.55, visible=False, zorder=3)
+            )
+        self.frame = ax.add_patch(
+            Rectangle((0, 0), 1, 1, fill=False, lw=4, color=HIGHLIGHT_COLOUR, visible=False, zorder=5)
+        )
+        (self.path,) = ax.plot([], [], "-o", color="navy", lw=2, ms=4, alpha=0.6, zorder=4)
+        ax.set_xlim(0.5, cols + 0.5)
+        ax.set_ylim(0.5, rows + 0.5)
+
+    def update(
+        self,
+        U: np.ndarray,
+        *,
+        highlight: int | None = None,
+        shaded: Iterable[int] = (),
+        path: Iterable[int] = (),
+    ) -> None:
+        """Show ``U`` (shape ``(n_states,)``), frame the state ``highlight`` in red, grey out
+        the states in ``shaded`` and draw the state sequence ``path`` through cell centres."""
+        env = self.env
+        U = np.asarray(U, dtype=float)
+        grid = np.ma.masked_array(U.reshape(env.n_rows, env.n_cols), env.obstacle.reshape(env.n_rows, env.n_cols))
+        self.image.set_data(grid)
+        limit = self.limit or max(1e-9, float(np.abs(U[~env.obstacle]).max()))
+        self.image.set_norm(TwoSlopeNorm(0.0, -limit, limit))
+        for s, text in self.texts.items():
+            text.set_text(f"{U[s]:.{self.decimals}f}")
+        shaded = set(int(s) for s in shaded)
+        for s, patch in self.shades.items():
+            patch.set_visible(s in shaded)
+        if highlight is None:
+            self.frame.set_visible(False)
+        else:
+            x, y = env.to_cell(highlight)
+            self.frame.set_xy((x - 0.5, y - 0.5))
+            self.frame.set_visible(True)
+        cells = np.array([env.to_cell(s) for s in path]).reshape(-1, 2)
+        self.path.set_data(cells[:, 0], cells[:, 1] - PATH_OFFSET)
+
+
+def plot_values(
+    env,
+    U: np.ndarray,
+    ax: Axes | None = None,
+    *,
+    title: str | None = None,
+    highlight: int | None = None,
+    shaded: Iterable[int] = (),
+    path: Iterable[int] = (),
+    decimals: int = 3,
+    limit: float | None = None,
+) -> Axes:
+    """Heat map of ``U`` (shape ``(n_states,)``) with each cell's value printed.
+
+    The obstacle is dark grey, terminal cells carry a dashed frame and their reward,
+    ``highlight`` (a state) gets the post's red frame, ``shaded`` states are greyed out
+    (for example the states TD(0) has left behind) and ``path`` is drawn as a line.
+    """
+    if ax is None:
+        _, ax = plt.subplots(figsize=(1.5 * env.n_cols + 1, 1.5 * env.n_rows))
+    view = GridView(env, ax, decimals=decimals, limit=limit)
+    view.update(U, highlight=highlight, shaded=shaded, path=path)
+    ax.set_title(title if title is not None else f"U in the {env.name} world")
+    return ax
+
+
+def plot_policy(env, policy: np.ndarray, ax: Axes | None = None, *, title: str | None = None) -> Axes:
+    """Arrows of a deterministic policy (an action per state, shape ``(n_states,)``);
+    terminals show their reward, the obstacle is dark grey."""
+    policy = np.asarray(policy)
+    if policy.shape != (env.n_states,):
+        raise ValueError(f"policy must have shape ({env.n_states},), got {policy.shape}")
+    if ax is None:
+        _, ax = plt.subplots(figsize=(1.5 * env.n_cols + 1, 1.5 * env.n_rows))
+    ax.set_xlim(0.5, env.n_cols + 0.5)
+    ax.set_ylim(0.5, env.n_rows + 0.5)
+    ax.set_aspect("equal")
+    ax.set_xticks(range(1, env.n_cols + 1))
+    ax.set_yticks(range(1, env.n_rows + 1))
+    ax.set_xticks(np.arange(0.5, env.n_cols + 1), minor=True)
+    ax.set_yticks(np.arange(0.5, env.n_rows + 1), minor=True)
+    ax.grid(which="minor", color="black", linewidth=1)
+    ax.tick_params(which="minor", length=0)
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    for s in range(env.n_states):
+        x, y = env.to_cell(s)
+        if env.obstacle[s]:
+            ax.add_patch(Rectangle((x - 0.5, y - 0.5), 1, 1, color=OBSTACLE_COLOUR))
+        elif env.terminal[s]:
+            reward = env.cell_reward[s]
+            ax.add_patch(Rectangle((x - 0.5, y - 0.5), 1, 1, color="tab:green" if reward > 0 else "tab:red", alpha=0.4))
+            ax.text(x, y, f"{reward:+g}", ha="center", va="center", fontsize=12)
+        else:
+            dx, dy = _ARROW_XY[int(policy[s])]
+            ax.annotate(
+                "", xy=(x + 0.3 * dx, y + 0.3 * dy), xytext=(x - 0.3 * dx, y - 0.3 * dy),
+                arrowprops={"arrowstyle": "-|>", "lw": 2, "color": "black"},
+            )
+    ax.set_title(title if title is not None else f"policy in the {env.name} world")
+    return ax

@@ -1,0 +1,75 @@
+"""Checks at the boundary: a learner's bad input becomes a ValueError that names the
+parameter, the value it got and the range it allows.
+
+Nothing here imports from the rest of tdlib, so every room may use it.
+"""
+
+from __future__ import annotations
+
+import math
+
+
+def check_in_range(
+    name: str,
+    value: float,
+    low: float,
+    high: float,
+    *,
+    low_open: bool = False,
+    high_open: bool = False,
+) -> float:
+    """Return ``value`` as a float if it lies in the interval, else raise ``ValueError``.
+
+    Args:
+        name: the parameter's name as the learner typed it (``"alpha"``).
+        value: the value passed.
+        low, high: the interval's ends.
+        low_open, high_open: whether the ends are excluded.
+
+    Returns:
+        ``float(value)``.
+
+    Raises:
+        ValueError: naming the parameter, the value and the allowed interval.
+    """
+    interval = f"{'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number in {interval}, got {value!r}") from None
+    too_low = x <= low if low_open else x < low
+    too_high = x >= high if high_open else x > high
+    if math.isnan(x) or too_low or too_high:
+        raise ValueError(f"{name} must be in {interval}, got {value!r}")
+    return x
+
+
+def check_alpha(alpha: float) -> float:
+    """The step size: ``alpha`` in (0, 1]."""
+    return check_in_range("alpha", alpha, 0.0, 1.0, low_open=True)
+
+
+def check_gamma(gamma: float) -> float:
+    """The discount factor: ``gamma`` in [0, 1]."""
+    return check_in_range("gamma", gamma, 0.0, 1.0)
+
+
+def check_index(name: str, value: object, n: int) -> int:
+    """Return ``value`` as an int if it is an integer in ``[0, n)``, else raise ``ValueError``."""
+    if isinstance(value, bool) or not _is_integer(value) or not 0 <= int(value) < n:
+        raise ValueError(f"{name} must be an integer in [0, {n - 1}], got {value!r}")
+    return int(value)
+
+
+def check_positive_int(name: str, value: object) -> int:
+    """Return ``value`` as an int if it is an integer >= 1, else raise ``ValueError``."""
+    if isinstance(value, bool) or not _is_integer(value) or int(value) < 1:
+        raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+    return int(value)
+
+
+def _is_integer(value: object) -> bool:
+    try:
+        return int(value) == value  # type: ignore[call-overload]
+    except (TypeError, ValueError):
+        return False

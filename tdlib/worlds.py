@@ -1,0 +1,398 @@
+"""Grid worlds with Gymnasium's shape, and the course's factories.
+
+A state is an int in ``[0, n_states)``: the cells of the map in reading order (row 0 at
+the top, as the post's code stores its grid). Learners see cells as ``(x, y)`` in the
+post's coordinates (1-based, x to the right, y up); :meth:`GridWorld.to_state` and
+:meth:`GridWorld.to_cell` are the one place that converts.
+
+Every cell is a state, the obstacle included, so ``U.reshape(n_rows, n_cols)`` is the
+picture; the obstacle and the terminals are boolean masks (``env.obstacle``,
+``env.terminal``), never sentinel values inside value arrays.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from tdlib.validation import check_in_range, check_index
+
+UP, RIGHT, DOWN, LEFT = 0, 1, 2, 3
+ACTION_NAMES = ("UP", "RIGHT", "DOWN", "LEFT")
+ACTION_ARROWS = ("^", ">", "v", "<")
+
+# (row, col) displacement of each action; row 0 is the top row.
+_MOVES = ((-1, 0), (0, 1), (1, 0), (0, -1))
+_PERPENDICULAR = ((LEFT, RIGHT), (UP, DOWN), (RIGHT, LEFT), (DOWN, UP))
+
+MAP_FREE, MAP_START, MAP_OBSTACLE = ".", "S", "#"
+
+
+class GridWorld:
+    """A grid world built from a text map, with Gymnasium's environment interface.
+
+    Description:
+        The agent moves between the cells of a rectangular map. The commanded move
+        happens with probability ``1 - slip``; each of the two perpendicular moves
+        happens with ``slip / 2``. A move into the border or the obstacle leaves the
+        agent where it is. (Russell & Norvig 2010, section 17.1; the post, part 1.)
+
+    Actions:
+        ``UP, RIGHT, DOWN, LEFT = 0, 1, 2, 3`` (the post's order).
+
+    Observations:
+        The state, an int in ``[0, n_states)``: ``row * n_cols + col`` with row 0 at the
+        top. ``to_cell(state)`` gives the post's ``(x, y)``.
+
+    Rewards:
+        Received on entering a cell: ``step_reward`` for a non-terminal cell (bumping
+        into a wall re-enters the same cell), ``terminal_rewards[char]`` for a terminal.
+
+    Episode end:
+        ``terminated`` on entering a terminal cell; ``truncated`` after ``max_steps``
+        steps (the post's code caps episodes at 1000).
+
+    Arguments:
+        grid: rows of the map, top row first. ``.`` free, ``S`` start (exactly one),
+            ``#`` obstacle, and one character per terminal kind (``terminal_rewards``).
+        step_reward: reward for entering a non-terminal cell.
+        slip: probability that the move goes perpendicular instead, in [0, 1).
+        terminal_rewards: map character -> reward of that terminal,
+            default ``{"+": 1.0, "-": -1.0}``.
+        max_steps: episode length at which ``step`` reports ``truncated``.
+
+    Attributes:
+        n_states, n_actions, n_rows, n_cols: sizes.
+        terminal, obstacle: boolean masks, shape ``(n_states,)``.
+        cell_reward: reward for entering each state, shape ``(n_states,)``.
+        start_state: the ``S`` cell's state.
+        P: ``P[s][a] = [(prob, next_state, reward, terminated), ...]`` (Gymnasium's
+            toy-text table), the one description used by the simulator and by ``tdlib.dp``.
+        outcome_prob, outcome_next, outcome_reward, outcome_terminated: the same table as
+            arrays of shape ``(n_states, n_actions, n_outcomes)``, zero-padded, for loops
+            that numba compiles.
+    """
+
+    n_actions = 4
+
+    def __init__(
+        self,
+        grid: Sequence[str],
+        *,
+        step_reward: float = -0.04,
+        slip: float = 0.2,
+        terminal_rewards: Mapping[str, float] | None = None,
+        max_steps: int = 1000,
+        name: str = "grid world",
+    ) -> None:
+        terminal_rewards = dict({"+": 1.0, "-": -1.0} if terminal_rewards is None else terminal_rewards)
+        self.grid = _check_map(grid, terminal_rewards)
+        self.name = name
+        self.step_reward = check_in_range("step_reward", step_reward, -1e6, 1e6)
+        self.slip = check_in_range("slip", slip, 0.0, 1.0, high_open=True)
+        self.max_steps = int(max_steps)
+        self.terminal_rewards = terminal_rewards
+        self.n_rows, self.n_cols = len(self.grid), len(self.grid[0])
+        self.n_states = self.n_rows * self.n_cols
+        chars = [c for row in self.grid for c in row]
+        self.obstacle = np.array([c == MAP_OBSTACLE for c in chars])
+        self.terminal = np.array([c in terminal_rewards for c in chars])
+        self.start_state = chars.index(MAP_START)
+        self.cell_reward = np.array(
+            [
+                terminal_rewards[c] if c in terminal_rewards else 0.0 if c == MAP_OBSTACLE
+                else self.step_reward
+                for c in chars
+            ]
+        )
+        self.P = self._transition_table()
+        self._tabulate_outcomes()
+        self.np_random = np.random.default_rng()
+        self._state: int | None = None
+        self._elapsed = 0
+
+    # ----------------------------------------------------------------- coordinates
+    def to_state(self, cell: tuple[int, int]) -> int:
+        """The state of cell ``(x, y)`` in the post's coordinates (1-based, y up).
+
+        Raises:
+            ValueError: if the cell is not two integers, lies off the grid, or is the obstacle.
+        """
+        try:
+            x, y = cell
+            ok = int(x) == x and int(y) == y
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
+            raise ValueError(f"cell must be a pair of integers (x, y), got {cell!r}")
+        if not (1 <= x <= self.n_cols and 1 <= y <= self.n_rows):
+            raise ValueError(
+                f"cell {tuple(cell)!r} is off the grid: x must be in [1, {self.n_cols}] "
+                f"and y in [1, {self.n_rows}]"
+            )
+        state = (self.n_rows - int(y)) * self.n_cols + (int(x) - 1)
+        if self.obstacle[state]:
+            raise ValueError(f"cell {tuple(cell)!r} is the obstacle, not a state the agent can be in")
+        return state
+
+    def to_cell(self, state: int) -> tuple[int, int]:
+        """The post's ``(x, y)`` of ``state``."""
+        state = check_index("state", state, self.n_states)
+        row, col = divmod(state, self.n_cols)
+        return col + 1, self.n_rows - row
+
+    def to_row_col(self, state: int) -> tuple[int, int]:
+        """``(row, col)`` of ``state`` in the stored grid, row 0 at the top (for drawing)."""
+        return divmod(check_index("state", state, self.n_states), self.n_cols)
+
+    @property
+    def nonterminal(self) -> np.ndarray:
+        """Mask of the states an episode can be in: neither terminal nor obstacle."""
+        return ~self.terminal & ~self.obstacle
+
+    # ------------------------------------------------------------------ dynamics
+    def _move(self, state: int, action: int) -> int:
+        row, col = divmod(state, self.n_cols)
+        drow, dcol = _MOVES[action]
+        r, c = row + drow, col + dcol
+        if not (0 <= r < self.n_rows and 0 <= c < self.n_cols) or self.obstacle[r * self.n_cols + c]:
+            return state
+        return r * self.n_cols + c
+
+    def _transition_table(self) -> list[list[list[tuple[float, int, float, bool]]]]:
+        table = []
+        for s in range(self.n_states):
+            row = []
+            for a in range(self.n_actions):
+                if self.terminal[s] or self.obstacle[s]:
+                    # Absorbing: never sampled in an episode, but keeps P complete.
+                    row.append([(1.0, s, 0.0, True)])
+                    continue
+                probs: dict[int, float] = {}
+                moves = [(a, 1.0 - self.slip)] + [(p, self.slip / 2) for p in _PERPENDICULAR[a]]
+                for move, prob in moves:
+                    if prob > 0:
+                        nxt = self._move(s, move)
+                        probs[nxt] = probs.get(nxt, 0.0) + prob
+                row.append(
+                    [(p, n, float(self.cell_reward[n]), bool(self.terminal[n])) for n, p in probs.items()]
+                )
+            table.append(row)
+        return table
+
+    def _tabulate_outcomes(self) -> None:
+        k = max(len(outs) for row in self.P for outs in row)
+        shape = (self.n_states, self.n_actions, k)
+        self.outcome_prob = np.zeros(shape)
+        self.outcome_next = np.zeros(shape, dtype=np.int64)
+        self.outcome_reward = np.zeros(shape)
+        self.outcome_terminated = np.zeros(shape, dtype=np.bool_)
+        for s, row in enumerate(self.P):
+            for a, outs in enumerate(row):
+                for i, (p, n, r, t) in enumerate(outs):
+                    self.outcome_prob[s, a, i] = p
+                    self.outcome_next[s, a, i] = n
+                    self.outcome_reward[s, a, i] = r
+                    self.outcome_terminated[s, a, i] = t
+                self.outcome_next[s, a, len(outs) :] = outs[-1][1]
+
+    # ------------------------------------------------------------ Gymnasium API
+    def reset(
+        self, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[int, dict[str, Any]]:
+        """Start an episode.
+
+        Args:
+            seed: reseeds ``env.np_random`` (a ``np.random.Generator``) when given.
+            options: ``{"exploring_starts": True}`` draws the start uniformly among the
+                non-terminal states; ``{"start": (x, y)}`` starts in that cell. Default:
+                the map's ``S`` cell.
+
+        Returns:
+            ``(state, info)`` with ``info = {"cell": (x, y)}``.
+        """
+        if seed is not None:
+            self.np_random = np.random.default_rng(seed)
+        options = dict(options or {})
+        unknown = set(options) - {"exploring_starts", "start"}
+        if unknown:
+            raise ValueError(
+                f"options may hold 'exploring_starts' and 'start', got {sorted(unknown)!r}"
+            )
+        if options.get("exploring_starts"):
+            state = exploring_start(self.nonterminal, self.np_random)
+        elif options.get("start") is not None:
+            state = self.to_state(options["start"])
+            if self.terminal[state]:
+                raise ValueError(f"start {options['start']!r} is a terminal cell")
+        else:
+            state = self.start_state
+        self._state, self._elapsed = state, 0
+        return state, {"cell": self.to_cell(state)}
+
+    def step(self, action: int) -> tuple[int, float, bool, bool, dict[str, Any]]:
+        """Take ``action`` and sample the outcome with ``env.np_random``.
+
+        Returns:
+            ``(state, reward, terminated, truncated, info)`` with ``info = {"cell": (x, y)}``.
+
+        Raises:
+            ValueError: for an action outside ``[0, 3]``, or a step before ``reset`` or
+                after the episode ended.
+        """
+        action = check_index("action", action, self.n_actions)
+        if self._state is None:
+            raise ValueError("step() called before reset(); call env.reset() first")
+        if self.terminal[self._state] or self._elapsed >= self.max_steps:
+            raise ValueError(
+                f"step() called after the episode ended (in cell {self.to_cell(self._state)}, "
+                f"after {self._elapsed} steps); call env.reset() first"
+            )
+        nxt, reward, terminated = sample_transition(
+            self.outcome_prob, self.outcome_next, self.outcome_reward, self.outcome_terminated,
+            self._state, action, self.np_random.random(),
+        )
+        self._state = int(nxt)
+        self._elapsed += 1
+        truncated = not terminated and self._elapsed >= self.max_steps
+        return self._state, float(reward), bool(terminated), truncated, {"cell": self.to_cell(nxt)}
+
+    # ------------------------------------------------------------------- text
+    def render(self, state: int | None = None) -> str:
+        """The map as text in the post's layout, with ``R`` at ``state`` (default: the
+        current state, if an episode is running), y labels on the left and x below."""
+        if state is None:
+            state = self._state
+        lines = []
+        for row in range(self.n_rows):
+            chars = (
+                "R" if row * self.n_cols + col == state else self.grid[row][col]
+                for col in range(self.n_cols)
+            )
+            lines.append(f"y={self.n_rows - row} " + "".join(f"{c:^5}" for c in chars))
+        lines.append("    " + "".join(f"{f'x={c + 1}':^5}" for c in range(self.n_cols)))
+        return "\n".join(lines)
+
+    def format_values(self, U: np.ndarray, decimals: int = 3) -> str:
+        """``U`` (shape ``(n_states,)``) as a text table in the grid's layout; the obstacle
+        prints as ``###``."""
+        U = self._check_vector("U", U)
+        width = decimals + 3 + int(np.log10(max(1.0, np.abs(U[~self.obstacle]).max())))
+        rows = []
+        for r in range(self.n_rows):
+            cells = []
+            for c in range(self.n_cols):
+                s = r * self.n_cols + c
+                text = "#" * min(width, 3) if self.obstacle[s] else f"{U[s]:.{decimals}f}"
+                cells.append(text.rjust(width))
+            rows.append("  ".join(cells))
+        return "\n".join(rows)
+
+    def format_policy(self, policy: np.ndarray) -> str:
+        """An action per state (shape ``(n_states,)``) as arrows; ``*`` terminal, ``#`` obstacle."""
+        policy = self._check_vector("policy", policy)
+        rows = []
+        for r in range(self.n_rows):
+            cells = []
+            for c in range(self.n_cols):
+                s = r * self.n_cols + c
+                cells.append(
+                    "#" if self.obstacle[s] else "*" if self.terminal[s]
+                    else ACTION_ARROWS[check_index("action", policy[s], self.n_actions)]
+                )
+            rows.append(" ".join(cells))
+        return "\n".join(rows)
+
+    def _check_vector(self, name: str, x: np.ndarray) -> np.ndarray:
+        x = np.asarray(x)
+        if x.shape != (self.n_states,):
+            raise ValueError(f"{name} must have shape ({self.n_states},), got {x.shape}")
+        return x
+
+    def __str__(self) -> str:
+        return self.render()
+
+    def __repr__(self) -> str:
+        return (
+            f"GridWorld({self.name!r}, {self.n_cols}x{self.n_rows}, step_reward={self.step_reward}, "
+            f"slip={self.slip}, terminals={self.terminal_rewards})"
+        )
+
+
+def sample_transition(
+    outcome_prob: np.ndarray,
+    outcome_next: np.ndarray,
+    outcome_reward: np.ndarray,
+    outcome_terminated: np.ndarray,
+    state: int,
+    action: int,
+    u: float,
+) -> tuple[int, float, bool]:
+    """Pick the outcome of ``(state, action)`` by inverting the cumulative probabilities at
+    the uniform draw ``u`` in [0, 1). Plain numpy and scalars, so numba compiles it.
+
+    Args:
+        outcome_*: the world's outcome arrays, shape ``(n_states, n_actions, n_outcomes)``.
+        state, action: where the agent is and what it does.
+        u: one uniform draw.
+
+    Returns:
+        ``(next_state, reward, terminated)``.
+    """
+    k = outcome_prob.shape[2]
+    cumulative = 0.0
+    for i in range(k):
+        cumulative += outcome_prob[state, action, i]
+        if u < cumulative or i == k - 1:
+            return (
+                outcome_next[state, action, i],
+                outcome_reward[state, action, i],
+                outcome_terminated[state, action, i],
+            )
+    return outcome_next[state, action, 0], outcome_reward[state, action, 0], True  # k == 0
+
+
+def exploring_start(nonterminal: np.ndarray, rng: np.random.Generator) -> int:
+    """A start state drawn uniformly among the non-terminal states (the mask
+    ``env.nonterminal``, shape ``(n_states,)``); one draw from ``rng``."""
+    candidates = np.flatnonzero(nonterminal)
+    return int(candidates[rng.integers(candidates.size)])
+
+
+def _check_map(grid: Sequence[str], terminal_rewards: Mapping[str, float]) -> tuple[str, ...]:
+    if isinstance(grid, str) or not len(grid):
+        raise ValueError(f"grid must be a non-empty list of strings, one per row, got {grid!r}")
+    rows = tuple(str(row) for row in grid)
+    allowed = {MAP_FREE, MAP_START, MAP_OBSTACLE, *terminal_rewards}
+    for key in terminal_rewards:
+        if len(key) != 1 or key in {MAP_FREE, MAP_START, MAP_OBSTACLE}:
+            raise ValueError(
+                f"terminal_rewards keys must be single characters other than '.', 'S', '#', got {key!r}"
+            )
+    if len({len(r) for r in rows}) != 1 or not rows[0]:
+        raise ValueError(f"grid rows must be non-empty and of equal length, got lengths {[len(r) for r in rows]}")
+    bad = sorted({c for r in rows for c in r} - allowed)
+    if bad:
+        raise ValueError(f"grid has unknown characters {bad!r}; allowed are {sorted(allowed)!r}")
+    starts = sum(r.count(MAP_START) for r in rows)
+    if starts != 1:
+        raise ValueError(f"grid must contain exactly one start 'S', found {starts}")
+    if not any(c in terminal_rewards for r in rows for c in r):
+        raise ValueError("grid must contain at least one terminal cell")
+    return rows
+
+
+CLEANING_ROBOT_MAP = ("...+", ".#.-", "S...")
+
+
+def cleaning_robot(*, step_reward: float = -0.04, slip: float = 0.2) -> GridWorld:
+    """The post's 4x3 cleaning-robot world (Russell & Norvig's 4x3 world).
+
+    Charging station ``+1`` at (4, 3), stairs ``-1`` at (4, 2), obstacle at (2, 2), start at
+    (1, 1); the commanded move with 0.8, each perpendicular move with 0.1; -0.04 for
+    entering any non-terminal cell. ``step_reward=0`` gives the zero-reward world of the
+    post's TD(lambda) section.
+    """
+    return GridWorld(CLEANING_ROBOT_MAP, step_reward=step_reward, slip=slip, name="cleaning robot")
