@@ -8,7 +8,7 @@ STAMP := $(VENV)/.installed
 .PHONY: lab test lint
 
 lab: $(STAMP)
-	$(BIN)/jupyter lab --notebook-dir=notebooks --ip=127.0.0.1 --no-browser --allow-root
+	$(BIN)/jupyter lab --notebook-dir=notebooks --ip=127.0.0.1 --allow-root
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
