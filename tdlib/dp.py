@@ -42,7 +42,12 @@ def action_values(env, V: np.ndarray, gamma: float) -> np.ndarray:
 
 
 def value_iteration(
-    env, gamma: float, *, convention: str = "utility", tol: float = 1e-12, max_iterations: int = 100_000
+    env,
+    gamma: float,
+    *,
+    convention: str = "utility",
+    tol: float = 1e-12,
+    max_iterations: int = 100_000,
 ) -> np.ndarray:
     """Optimal values by value iteration (Sutton & Barto 2018, section 4.4; R&N 17.2).
 
@@ -66,10 +71,14 @@ def value_iteration(
         if np.max(np.abs(new - V)) < tol:
             return _in_convention(env, new, gamma, convention)
         V = new
-    raise RuntimeError(f"value iteration did not converge in {max_iterations} sweeps (gamma={gamma})")
+    raise RuntimeError(
+        f"value iteration did not converge in {max_iterations} sweeps (gamma={gamma})"
+    )
 
 
-def policy_evaluation(env, policy: np.ndarray, gamma: float, *, convention: str = "utility") -> np.ndarray:
+def policy_evaluation(
+    env, policy: np.ndarray, gamma: float, *, convention: str = "utility"
+) -> np.ndarray:
     """Exact value of a fixed policy, by solving the linear Bellman equations.
 
     ``V = r_pi + gamma * P_pi V`` on the non-terminal states (Sutton & Barto 2018, eq. 4.4).
@@ -152,12 +161,15 @@ def policy_probabilities(env, policy: np.ndarray) -> np.ndarray:
     live = env.nonterminal
     if policy.shape == (env.n_states,):
         if not np.issubdtype(policy.dtype, np.integer):
-            raise ValueError(f"a deterministic policy must hold integer actions, got dtype {policy.dtype}")
+            raise ValueError(
+                f"a deterministic policy must hold integer actions, got dtype {policy.dtype}"
+            )
         bad = live & ((policy < 0) | (policy >= env.n_actions))
         if bad.any():
             s = int(np.flatnonzero(bad)[0])
             raise ValueError(
-                f"policy[{s}] = {policy[s]} is not an action; actions are in [0, {env.n_actions - 1}]"
+                f"policy[{s}] = {policy[s]} is not an action; "
+                f"actions are in [0, {env.n_actions - 1}]"
             )
         probs = np.zeros((env.n_states, env.n_actions))
         probs[np.arange(env.n_states), np.clip(policy, 0, env.n_actions - 1)] = 1.0

@@ -41,8 +41,11 @@ class GridView:
         rows, cols = env.n_rows, env.n_cols
         colormap = VALUE_CMAP.with_extremes(bad=OBSTACLE_COLOUR)
         self.image = ax.imshow(
-            np.zeros((rows, cols)), cmap=colormap, norm=TwoSlopeNorm(0.0, -1.0, 1.0),
-            extent=(0.5, cols + 0.5, 0.5, rows + 0.5), origin="upper",
+            np.zeros((rows, cols)),
+            cmap=colormap,
+            norm=TwoSlopeNorm(0.0, -1.0, 1.0),
+            extent=(0.5, cols + 0.5, 0.5, rows + 0.5),
+            origin="upper",
         )
         ax.set_xticks(range(1, cols + 1))
         ax.set_yticks(range(1, rows + 1))
@@ -61,14 +64,22 @@ class GridView:
                 continue
             if env.terminal[s]:
                 reward = env.cell_reward[s]
-                ax.add_patch(Rectangle((x - 0.42, y - 0.42), 0.84, 0.84, fill=False, lw=1.5, ls="--", color="black"))
+                ax.add_patch(
+                    Rectangle(
+                        (x - 0.42, y - 0.42), 0.84, 0.84, fill=False, lw=1.5, ls="--", color="black"
+                    )
+                )
                 ax.text(x - 0.38, y + 0.36, f"terminal {reward:+g}", fontsize=7, va="top")
             self.texts[s] = ax.text(x, y, "", ha="center", va="center", fontsize=10)
             self.shades[s] = ax.add_patch(
-                Rectangle((x - 0.5, y - 0.5), 1, 1, color="grey", alpha=0.55, visible=False, zorder=3)
+                Rectangle(
+                    (x - 0.5, y - 0.5), 1, 1, color="grey", alpha=0.55, visible=False, zorder=3
+                )
             )
         self.frame = ax.add_patch(
-            Rectangle((0, 0), 1, 1, fill=False, lw=4, color=HIGHLIGHT_COLOUR, visible=False, zorder=5)
+            Rectangle(
+                (0, 0), 1, 1, fill=False, lw=4, color=HIGHLIGHT_COLOUR, visible=False, zorder=5
+            )
         )
         (self.path,) = ax.plot([], [], "-o", color="navy", lw=2, ms=4, alpha=0.6, zorder=4)
         ax.set_xlim(0.5, cols + 0.5)
@@ -86,7 +97,9 @@ class GridView:
         the states in ``shaded`` and draw the state sequence ``path`` through cell centres."""
         env = self.env
         U = np.asarray(U, dtype=float)
-        grid = np.ma.masked_array(U.reshape(env.n_rows, env.n_cols), env.obstacle.reshape(env.n_rows, env.n_cols))
+        grid = np.ma.masked_array(
+            U.reshape(env.n_rows, env.n_cols), env.obstacle.reshape(env.n_rows, env.n_cols)
+        )
         self.image.set_data(grid)
         limit = self.limit or max(1e-9, float(np.abs(U[~env.obstacle]).max()))
         self.image.set_norm(TwoSlopeNorm(0.0, -limit, limit))
@@ -131,7 +144,9 @@ def plot_values(
     return ax
 
 
-def plot_policy(env, policy: np.ndarray, ax: Axes | None = None, *, title: str | None = None) -> Axes:
+def plot_policy(
+    env, policy: np.ndarray, ax: Axes | None = None, *, title: str | None = None
+) -> Axes:
     """Arrows of a deterministic policy (an action per state, shape ``(n_states,)``);
     terminals show their reward, the obstacle is dark grey."""
     policy = np.asarray(policy)
@@ -156,12 +171,22 @@ def plot_policy(env, policy: np.ndarray, ax: Axes | None = None, *, title: str |
             ax.add_patch(Rectangle((x - 0.5, y - 0.5), 1, 1, color=OBSTACLE_COLOUR))
         elif env.terminal[s]:
             reward = env.cell_reward[s]
-            ax.add_patch(Rectangle((x - 0.5, y - 0.5), 1, 1, color="tab:green" if reward > 0 else "tab:red", alpha=0.4))
+            ax.add_patch(
+                Rectangle(
+                    (x - 0.5, y - 0.5),
+                    1,
+                    1,
+                    color="tab:green" if reward > 0 else "tab:red",
+                    alpha=0.4,
+                )
+            )
             ax.text(x, y, f"{reward:+g}", ha="center", va="center", fontsize=12)
         else:
             dx, dy = _ARROW_XY[int(policy[s])]
             ax.annotate(
-                "", xy=(x + 0.3 * dx, y + 0.3 * dy), xytext=(x - 0.3 * dx, y - 0.3 * dy),
+                "",
+                xy=(x + 0.3 * dx, y + 0.3 * dy),
+                xytext=(x - 0.3 * dx, y - 0.3 * dy),
                 arrowprops={"arrowstyle": "-|>", "lw": 2, "color": "black"},
             )
     ax.set_title(title if title is not None else f"policy in the {env.name} world")

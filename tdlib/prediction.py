@@ -79,8 +79,13 @@ def sample_into(
     for t in range(max_steps):
         action = sample_action(probs, states[t], rng)
         nxt, reward, terminated = sample_transition(
-            outcome_prob, outcome_next, outcome_reward, outcome_terminated,
-            states[t], action, rng.random(),
+            outcome_prob,
+            outcome_next,
+            outcome_reward,
+            outcome_terminated,
+            states[t],
+            action,
+            rng.random(),
         )
         actions[t] = action
         rewards[t] = reward
@@ -143,7 +148,9 @@ def episode_from_cells(env, cells: Sequence[tuple[int, int]]) -> Episode:
         if env.terminal[s]:
             raise ValueError(f"cells[{t}] = {cells[t]} is terminal; the episode ends there")
         if not any(p > 0 and n == nxt for a in range(env.n_actions) for p, n, _, _ in env.P[s][a]):
-            raise ValueError(f"no action moves from {cells[t]} to {cells[t + 1]} (cells[{t}] -> cells[{t + 1}])")
+            raise ValueError(
+                f"no action moves from {cells[t]} to {cells[t + 1]} (cells[{t}] -> cells[{t + 1}])"
+            )
     rewards = env.cell_reward[states[1:]].astype(float)
     return Episode(states, rewards, None, bool(env.terminal[states[-1]]))
 
@@ -181,10 +188,20 @@ def sample_episode(
     actions = np.zeros(max_steps, dtype=np.int64)
     rewards = np.zeros(max_steps)
     length, terminated = sample_into(
-        env.outcome_prob, env.outcome_next, env.outcome_reward, env.outcome_terminated,
-        probs, s0, rng, states, actions, rewards,
+        env.outcome_prob,
+        env.outcome_next,
+        env.outcome_reward,
+        env.outcome_terminated,
+        probs,
+        s0,
+        rng,
+        states,
+        actions,
+        rewards,
     )
-    return Episode(states[: length + 1].copy(), rewards[:length].copy(), actions[:length].copy(), terminated)
+    return Episode(
+        states[: length + 1].copy(), rewards[:length].copy(), actions[:length].copy(), terminated
+    )
 
 
 def td0_episode(
@@ -265,8 +282,16 @@ def td0_prediction(
     for _ in range(episodes):
         s0 = exploring_start(env.nonterminal, rng) if exploring_starts else env.start_state
         length, terminated = sample_into(
-            env.outcome_prob, env.outcome_next, env.outcome_reward, env.outcome_terminated,
-            probs, s0, rng, states, actions, rewards,
+            env.outcome_prob,
+            env.outcome_next,
+            env.outcome_reward,
+            env.outcome_terminated,
+            probs,
+            s0,
+            rng,
+            states,
+            actions,
+            rewards,
         )
         learn_td0(U, states, rewards, length, terminated, alpha, gamma, NO_LOG)
     return U

@@ -97,14 +97,26 @@ class TD0StepThrough(widgets.VBox):
         self.env, self.episode = env, episode
         self.U0 = np.zeros(env.n_states) if U0 is None else np.array(U0, dtype=float)
         T = len(episode)
-        self.step_button = widgets.Button(description="Step", icon="step-forward", tooltip="apply the next update")
-        self.back_button = widgets.Button(description="Back", icon="step-backward", tooltip="undo the last update")
-        self.reset_button = widgets.Button(description="Reset", icon="undo", tooltip="back to k = 0")
+        self.step_button = widgets.Button(
+            description="Step", icon="step-forward", tooltip="apply the next update"
+        )
+        self.back_button = widgets.Button(
+            description="Back", icon="step-backward", tooltip="undo the last update"
+        )
+        self.reset_button = widgets.Button(
+            description="Reset", icon="undo", tooltip="back to k = 0"
+        )
         self.k_slider = widgets.IntSlider(value=0, min=0, max=T, description="update k")
         self.play = widgets.Play(value=0, min=0, max=T, interval=800, description="Play")
-        self.speed = widgets.IntSlider(value=800, min=100, max=2000, step=100, description="ms / step")
-        self.alpha_slider = widgets.FloatSlider(value=alpha, min=0.01, max=1.0, step=0.01, description="alpha")
-        self.gamma_slider = widgets.FloatSlider(value=gamma, min=0.0, max=1.0, step=0.01, description="gamma")
+        self.speed = widgets.IntSlider(
+            value=800, min=100, max=2000, step=100, description="ms / step"
+        )
+        self.alpha_slider = widgets.FloatSlider(
+            value=alpha, min=0.01, max=1.0, step=0.01, description="alpha"
+        )
+        self.gamma_slider = widgets.FloatSlider(
+            value=gamma, min=0.0, max=1.0, step=0.01, description="gamma"
+        )
         self.image = widgets.Image(format="png")
         self.arithmetic = widgets.HTML()
         self.status = widgets.HTML()
@@ -124,7 +136,9 @@ class TD0StepThrough(widgets.VBox):
 
         super().__init__(
             [
-                widgets.HBox([self.reset_button, self.back_button, self.step_button, self.play, self.speed]),
+                widgets.HBox(
+                    [self.reset_button, self.back_button, self.step_button, self.play, self.speed]
+                ),
                 self.k_slider,
                 widgets.HBox([self.alpha_slider, self.gamma_slider]),
                 self.arithmetic,
@@ -172,7 +186,9 @@ class TD0StepThrough(widgets.VBox):
         else:
             update = self.updates[k - 1]
             left_behind = set(states[: k - 1].tolist()) - {update.state, update.next_state}
-            self.view.update(self.values[k], highlight=update.state, shaded=left_behind, path=states[: k + 1])
+            self.view.update(
+                self.values[k], highlight=update.state, shaded=left_behind, path=states[: k + 1]
+            )
             self._title.set_text(f"k = {k} of {T}: U{_cell_name(env, update.state)} updated")
             next_value = self.values[k - 1][update.next_state]
             line = td0_arithmetic(env, update, self.alpha, self.gamma, next_value)
@@ -191,7 +207,8 @@ class TD0StepThrough(widgets.VBox):
         env, states = self.env, self.episode.states
         trajectory = " &rarr; ".join(_cell_name(env, s) for s in states[: k + 1])
         rows = "".join(
-            f"<tr><td>{u.k}</td><td>{_cell_name(env, u.state)} &rarr; {_cell_name(env, u.next_state)}</td>"
+            f"<tr><td>{u.k}</td>"
+            f"<td>{_cell_name(env, u.state)} &rarr; {_cell_name(env, u.next_state)}</td>"
             f"<td>{format_number(u.reward)}</td><td>{format_number(u.new_value)}</td></tr>"
             for u in self.updates[:k]
         )

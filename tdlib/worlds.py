@@ -87,7 +87,9 @@ class GridWorld:
         max_steps: int = 1000,
         name: str = "grid world",
     ) -> None:
-        terminal_rewards = dict({"+": 1.0, "-": -1.0} if terminal_rewards is None else terminal_rewards)
+        terminal_rewards = dict(
+            {"+": 1.0, "-": -1.0} if terminal_rewards is None else terminal_rewards
+        )
         self.grid = _check_map(grid, terminal_rewards)
         self.name = name
         self.step_reward = check_in_range("step_reward", step_reward, -1e6, 1e6)
@@ -102,7 +104,10 @@ class GridWorld:
         self.start_state = chars.index(MAP_START)
         self.cell_reward = np.array(
             [
-                terminal_rewards[c] if c in terminal_rewards else 0.0 if c == MAP_OBSTACLE
+                terminal_rewards[c]
+                if c in terminal_rewards
+                else 0.0
+                if c == MAP_OBSTACLE
                 else self.step_reward
                 for c in chars
             ]
@@ -134,7 +139,9 @@ class GridWorld:
             )
         state = (self.n_rows - int(y)) * self.n_cols + (int(x) - 1)
         if self.obstacle[state]:
-            raise ValueError(f"cell {tuple(cell)!r} is the obstacle, not a state the agent can be in")
+            raise ValueError(
+                f"cell {tuple(cell)!r} is the obstacle, not a state the agent can be in"
+            )
         return state
 
     def to_cell(self, state: int) -> tuple[int, int]:
@@ -157,7 +164,10 @@ class GridWorld:
         row, col = divmod(state, self.n_cols)
         drow, dcol = _MOVES[action]
         r, c = row + drow, col + dcol
-        if not (0 <= r < self.n_rows and 0 <= c < self.n_cols) or self.obstacle[r * self.n_cols + c]:
+        if (
+            not (0 <= r < self.n_rows and 0 <= c < self.n_cols)
+            or self.obstacle[r * self.n_cols + c]
+        ):
             return state
         return r * self.n_cols + c
 
@@ -177,7 +187,10 @@ class GridWorld:
                         nxt = self._move(s, move)
                         probs[nxt] = probs.get(nxt, 0.0) + prob
                 row.append(
-                    [(p, n, float(self.cell_reward[n]), bool(self.terminal[n])) for n, p in probs.items()]
+                    [
+                        (p, n, float(self.cell_reward[n]), bool(self.terminal[n]))
+                        for n, p in probs.items()
+                    ]
                 )
             table.append(row)
         return table
@@ -251,8 +264,13 @@ class GridWorld:
                 f"after {self._elapsed} steps); call env.reset() first"
             )
         nxt, reward, terminated = sample_transition(
-            self.outcome_prob, self.outcome_next, self.outcome_reward, self.outcome_terminated,
-            self._state, action, self.np_random.random(),
+            self.outcome_prob,
+            self.outcome_next,
+            self.outcome_reward,
+            self.outcome_terminated,
+            self._state,
+            action,
+            self.np_random.random(),
         )
         self._state = int(nxt)
         self._elapsed += 1
@@ -299,7 +317,10 @@ class GridWorld:
             for c in range(self.n_cols):
                 s = r * self.n_cols + c
                 cells.append(
-                    "#" if self.obstacle[s] else "*" if self.terminal[s]
+                    "#"
+                    if self.obstacle[s]
+                    else "*"
+                    if self.terminal[s]
                     else ACTION_ARROWS[check_index("action", policy[s], self.n_actions)]
                 )
             rows.append(" ".join(cells))
@@ -316,7 +337,8 @@ class GridWorld:
 
     def __repr__(self) -> str:
         return (
-            f"GridWorld({self.name!r}, {self.n_cols}x{self.n_rows}, step_reward={self.step_reward}, "
+            f"GridWorld({self.name!r}, {self.n_cols}x{self.n_rows}, "
+            f"step_reward={self.step_reward}, "
             f"slip={self.slip}, terminals={self.terminal_rewards})"
         )
 
@@ -369,10 +391,13 @@ def _check_map(grid: Sequence[str], terminal_rewards: Mapping[str, float]) -> tu
     for key in terminal_rewards:
         if len(key) != 1 or key in {MAP_FREE, MAP_START, MAP_OBSTACLE}:
             raise ValueError(
-                f"terminal_rewards keys must be single characters other than '.', 'S', '#', got {key!r}"
+                "terminal_rewards keys must be single characters other than '.', 'S', '#', "
+                f"got {key!r}"
             )
     if len({len(r) for r in rows}) != 1 or not rows[0]:
-        raise ValueError(f"grid rows must be non-empty and of equal length, got lengths {[len(r) for r in rows]}")
+        raise ValueError(
+            f"grid rows must be non-empty and of equal length, got lengths {[len(r) for r in rows]}"
+        )
     bad = sorted({c for r in rows for c in r} - allowed)
     if bad:
         raise ValueError(f"grid has unknown characters {bad!r}; allowed are {sorted(allowed)!r}")

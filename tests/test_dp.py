@@ -5,8 +5,12 @@ from tdlib import dp
 from tdlib.policies import optimal_policy
 from tdlib.worlds import LEFT, cleaning_robot
 
-RN_TABLE = np.array([[0.812, 0.868, 0.918, 1.0], [0.762, 0.0, 0.660, -1.0], [0.705, 0.655, 0.611, 0.388]])
-TD_VALUES = np.array([[0.8488, 0.9063, 0.9575, 0], [0.7978, 0, 0.6991, 0], [0.7404, 0.6895, 0.6454, 0.4219]])
+RN_TABLE = np.array(
+    [[0.812, 0.868, 0.918, 1.0], [0.762, 0.0, 0.660, -1.0], [0.705, 0.655, 0.611, 0.388]]
+)
+TD_VALUES = np.array(
+    [[0.8488, 0.9063, 0.9575, 0], [0.7978, 0, 0.6991, 0], [0.7404, 0.6895, 0.6454, 0.4219]]
+)
 
 
 @pytest.fixture
@@ -34,7 +38,9 @@ def test_gamma_09_changes_the_bottom_row(env):
 
 def test_policy_evaluation_of_the_optimal_policy(env):
     pi = optimal_policy(env)
-    np.testing.assert_allclose(dp.policy_evaluation(env, pi, 1.0), dp.value_iteration(env, 1.0), atol=1e-9)
+    np.testing.assert_allclose(
+        dp.policy_evaluation(env, pi, 1.0), dp.value_iteration(env, 1.0), atol=1e-9
+    )
     V = dp.policy_evaluation(env, pi, 0.999, convention="td")
     np.testing.assert_array_equal(np.round(V, 4).reshape(3, 4), TD_VALUES)
     # The two conventions: V = (U - R) / gamma on non-terminal states.
@@ -45,7 +51,9 @@ def test_policy_evaluation_of_the_optimal_policy(env):
 def test_stochastic_policy_matches_its_deterministic_form(env):
     pi = optimal_policy(env)
     probs = np.eye(4)[pi]
-    np.testing.assert_allclose(dp.policy_evaluation(env, probs, 0.9), dp.policy_evaluation(env, pi, 0.9))
+    np.testing.assert_allclose(
+        dp.policy_evaluation(env, probs, 0.9), dp.policy_evaluation(env, pi, 0.9)
+    )
     uniform = np.full((12, 4), 0.25)
     assert np.all(dp.policy_evaluation(env, uniform, 0.9) <= dp.value_iteration(env, 0.9) + 1e-12)
 
@@ -68,8 +76,12 @@ def test_improper_policy_with_gamma_1_is_rejected(env):
 
 @pytest.mark.parametrize(
     ("policy", "message"),
-    [(np.zeros(11, dtype=int), "shape"), (np.full(12, 4), r"actions are in \[0, 3\]"),
-     (np.full((12, 4), 0.5), "not a probability distribution"), (np.zeros(12), "integer actions")],
+    [
+        (np.zeros(11, dtype=int), "shape"),
+        (np.full(12, 4), r"actions are in \[0, 3\]"),
+        (np.full((12, 4), 0.5), "not a probability distribution"),
+        (np.zeros(12), "integer actions"),
+    ],
 )
 def test_bad_policies_raise(env, policy, message):
     with pytest.raises(ValueError, match=message):

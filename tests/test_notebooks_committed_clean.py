@@ -21,7 +21,9 @@ def problems(nb) -> list[str]:
             continue
         is_check = cell.source.lstrip().startswith(CHECK_MARK)
         if is_check and not cell.outputs:
-            found.append(f"cell {i} is a check cell without stored outputs (nbval would compare nothing)")
+            found.append(
+                f"cell {i} is a check cell without stored outputs (nbval would compare nothing)"
+            )
         if not is_check and cell.outputs:
             found.append(f"cell {i} has outputs")
         if not is_check and cell.execution_count is not None:
@@ -42,9 +44,16 @@ def test_notebook_is_committed_clean(path):
 
 
 def test_the_check_catches_stray_outputs():
-    nb = nbformat.v4.new_notebook(metadata={"kernelspec": {"name": "python3", "display_name": "Python 3"}})
+    nb = nbformat.v4.new_notebook(
+        metadata={"kernelspec": {"name": "python3", "display_name": "Python 3"}}
+    )
     stray = nbformat.v4.new_code_cell("1 + 1", execution_count=3)
-    stray.outputs = [nbformat.v4.new_output("execute_result", {"text/plain": "2"}, execution_count=3)]
+    stray.outputs = [
+        nbformat.v4.new_output("execute_result", {"text/plain": "2"}, execution_count=3)
+    ]
     nb.cells = [stray, nbformat.v4.new_code_cell(CHECK_MARK + "\nprint(1)")]
-    assert problems(nb) == ["cell 0 has outputs", "cell 0 has an execution count",
-                            "cell 1 is a check cell without stored outputs (nbval would compare nothing)"]
+    assert problems(nb) == [
+        "cell 0 has outputs",
+        "cell 0 has an execution count",
+        "cell 1 is a check cell without stored outputs (nbval would compare nothing)",
+    ]

@@ -9,8 +9,15 @@ from tdlib.worlds import cleaning_robot
 POST_EPISODE = [(1, 1), (1, 2), (1, 3), (1, 2), (1, 3), (2, 3), (3, 3), (4, 3)]
 # Hand-computed with gamma = 0.9, alpha = 0.1 (REFERENCE.md; k = 5 and 6 derived):
 # k5: -0.00436 + 0.1 (-0.04 + 0.9 * 0 + 0.00436) = -0.007924; k6: 0 + 0.1 (-0.04) = -0.004.
-POST_UPDATES = [((1, 1), -0.004), ((1, 2), -0.004), ((1, 3), -0.00436), ((1, 2), -0.0079924),
-                ((1, 3), -0.007924), ((2, 3), -0.004), ((3, 3), 0.1)]
+POST_UPDATES = [
+    ((1, 1), -0.004),
+    ((1, 2), -0.004),
+    ((1, 3), -0.00436),
+    ((1, 2), -0.0079924),
+    ((1, 3), -0.007924),
+    ((2, 3), -0.004),
+    ((3, 3), 0.1),
+]
 
 
 @pytest.fixture
@@ -40,8 +47,12 @@ def test_td0_episode_does_not_modify_its_input(env):
 
 @pytest.mark.parametrize(
     ("cells", "message"),
-    [([(1, 1), (3, 1)], "no action moves"), ([(3, 3), (4, 3), (3, 3)], "terminal"), ([(1, 1)], "at least two"),
-     ([(1, 1), (2, 2)], "obstacle")],
+    [
+        ([(1, 1), (3, 1)], "no action moves"),
+        ([(3, 3), (4, 3), (3, 3)], "terminal"),
+        ([(1, 1)], "at least two"),
+        ([(1, 1), (2, 2)], "obstacle"),
+    ],
 )
 def test_bad_trajectories_raise(env, cells, message):
     with pytest.raises(ValueError, match=message):
@@ -72,8 +83,15 @@ def test_truncated_episode_is_not_terminated(env):
 
 def test_td0_prediction_approaches_the_exact_policy_value(env):
     pi = optimal_policy(env)
-    U = td0_prediction(env, pi, episodes=20_000, alpha=0.01, gamma=0.999, rng=np.random.default_rng(1),
-                       exploring_starts=True)
+    U = td0_prediction(
+        env,
+        pi,
+        episodes=20_000,
+        alpha=0.01,
+        gamma=0.999,
+        rng=np.random.default_rng(1),
+        exploring_starts=True,
+    )
     exact = dp.policy_evaluation(env, pi, 0.999, convention="td")
     error = np.abs(U - exact)[env.nonterminal]
     assert error.max() < 0.1 and error.mean() < 0.04
@@ -82,9 +100,13 @@ def test_td0_prediction_approaches_the_exact_policy_value(env):
 
 @pytest.mark.parametrize(
     ("kwargs", "message"),
-    [({"alpha": 2}, r"alpha must be in \(0, 1\], got 2"), ({"alpha": 0}, r"alpha must be in \(0, 1\]"),
-     ({"gamma": -1}, r"gamma must be in \[0, 1\], got -1"), ({"gamma": 1.5}, r"gamma must be in \[0, 1\]"),
-     ({"alpha": "fast"}, "alpha must be a number")],
+    [
+        ({"alpha": 2}, r"alpha must be in \(0, 1\], got 2"),
+        ({"alpha": 0}, r"alpha must be in \(0, 1\]"),
+        ({"gamma": -1}, r"gamma must be in \[0, 1\], got -1"),
+        ({"gamma": 1.5}, r"gamma must be in \[0, 1\]"),
+        ({"alpha": "fast"}, "alpha must be a number"),
+    ],
 )
 def test_bad_hyperparameters_raise(env, kwargs, message):
     params = {"alpha": 0.1, "gamma": 0.9, **kwargs}
@@ -96,4 +118,6 @@ def test_bad_hyperparameters_raise(env, kwargs, message):
 
 def test_bad_episode_count_raises(env):
     with pytest.raises(ValueError, match="episodes must be an integer >= 1, got 0"):
-        td0_prediction(env, optimal_policy(env), episodes=0, alpha=0.1, gamma=0.9, rng=np.random.default_rng(0))
+        td0_prediction(
+            env, optimal_policy(env), episodes=0, alpha=0.1, gamma=0.9, rng=np.random.default_rng(0)
+        )

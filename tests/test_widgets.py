@@ -27,7 +27,9 @@ def test_step_shows_the_posts_arithmetic(widget):
     assert widget.k == 3
     assert "U(1,3) <- 0.0 + 0.1 * (-0.04 + 0.9 * (-0.004) - 0.0) = -0.00436" in shown(widget)
     widget.step_button.click()
-    assert "U(1,2) <- -0.004 + 0.1 * (-0.04 + 0.9 * (-0.00436) - (-0.004)) = -0.0079924" in shown(widget)
+    assert "U(1,2) <- -0.004 + 0.1 * (-0.04 + 0.9 * (-0.00436) - (-0.004)) = -0.0079924" in shown(
+        widget
+    )
     assert "(1,1) &rarr; (1,2) &rarr; (1,3) &rarr; (1,2) &rarr; (1,3)" in widget.status.value
 
 
@@ -36,7 +38,9 @@ def test_back_reset_and_the_end(widget):
         widget.step_button.click()
     image_at_3 = widget.image.value
     widget.back_button.click()
-    assert widget.k == 2 and "U(1,2) <- 0.0 + 0.1 * (-0.04 + 0.9 * 0.0 - 0.0) = -0.004" in shown(widget)
+    assert widget.k == 2 and "U(1,2) <- 0.0 + 0.1 * (-0.04 + 0.9 * 0.0 - 0.0) = -0.004" in shown(
+        widget
+    )
     assert widget.image.value != image_at_3 and widget.image.value[:4] == b"\x89PNG"
     widget.reset_button.click()
     assert widget.k == 0
@@ -72,7 +76,13 @@ def test_alpha_and_gamma_sliders_replay_the_episode(widget):
 
 @pytest.mark.parametrize(
     ("x", "text"),
-    [(-0.007992400000000001, "-0.0079924"), (0.0, "0.0"), (-0.0, "0.0"), (1, "1.0"), (-0.04, "-0.04")],
+    [
+        (-0.007992400000000001, "-0.0079924"),
+        (0.0, "0.0"),
+        (-0.0, "0.0"),
+        (1, "1.0"),
+        (-0.04, "-0.04"),
+    ],
 )
 def test_format_number(x, text):
     assert format_number(x) == text

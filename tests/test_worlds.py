@@ -31,8 +31,14 @@ def test_coordinates_round_trip(env):
 
 @pytest.mark.parametrize(
     ("cell", "message"),
-    [((5, 1), "off the grid"), ((0, 2), "off the grid"), ((1, 4), "off the grid"),
-     ((2, 2), "obstacle"), ((1.5, 1), "pair of integers"), ("a1", "pair of integers")],
+    [
+        ((5, 1), "off the grid"),
+        ((0, 2), "off the grid"),
+        ((1, 4), "off the grid"),
+        ((2, 2), "obstacle"),
+        ((1.5, 1), "pair of integers"),
+        ("a1", "pair of integers"),
+    ],
 )
 def test_bad_cells_raise(env, cell, message):
     with pytest.raises(ValueError, match=message):
@@ -47,21 +53,32 @@ def test_transition_probabilities_sum_to_one(env):
 
 
 def outcomes(env, cell, action):
-    return {env.to_cell(n): (round(p, 12), r, t) for p, n, r, t in env.P[env.to_state(cell)][action]}
+    return {
+        env.to_cell(n): (round(p, 12), r, t) for p, n, r, t in env.P[env.to_state(cell)][action]
+    }
 
 
 def test_slip_model(env):
     # Open cell: 0.8 ahead, 0.1 to each side.
-    assert outcomes(env, (3, 1), UP) == {(3, 2): (0.8, -0.04, False), (2, 1): (0.1, -0.04, False),
-                                         (4, 1): (0.1, -0.04, False)}
+    assert outcomes(env, (3, 1), UP) == {
+        (3, 2): (0.8, -0.04, False),
+        (2, 1): (0.1, -0.04, False),
+        (4, 1): (0.1, -0.04, False),
+    }
     # Into the wall: stay with 0.8 + the side that is also a wall.
     assert outcomes(env, (1, 1), LEFT) == {(1, 1): (0.9, -0.04, False), (1, 2): (0.1, -0.04, False)}
     # Into the obstacle: stay.
-    assert outcomes(env, (1, 2), RIGHT) == {(1, 2): (0.8, -0.04, False), (1, 3): (0.1, -0.04, False),
-                                            (1, 1): (0.1, -0.04, False)}
+    assert outcomes(env, (1, 2), RIGHT) == {
+        (1, 2): (0.8, -0.04, False),
+        (1, 3): (0.1, -0.04, False),
+        (1, 1): (0.1, -0.04, False),
+    }
     # Entering terminals pays their reward and ends the episode.
-    assert outcomes(env, (3, 3), RIGHT) == {(4, 3): (0.8, 1.0, True), (3, 3): (0.1, -0.04, False),
-                                            (3, 2): (0.1, -0.04, False)}
+    assert outcomes(env, (3, 3), RIGHT) == {
+        (4, 3): (0.8, 1.0, True),
+        (3, 3): (0.1, -0.04, False),
+        (3, 2): (0.1, -0.04, False),
+    }
     assert outcomes(env, (4, 1), UP)[(4, 2)] == (0.8, -1.0, True)
 
 
@@ -129,9 +146,15 @@ def test_truncation_at_max_steps():
 
 @pytest.mark.parametrize(
     ("grid", "message"),
-    [(["S.+", ".."], "equal length"), (["S.x+"], "unknown characters"), (["..+"], "exactly one start"),
-     (["S.S+"], "exactly one start"), (["S.."], "at least one terminal"), ([], "non-empty"),
-     ("S.+", "non-empty list")],
+    [
+        (["S.+", ".."], "equal length"),
+        (["S.x+"], "unknown characters"),
+        (["..+"], "exactly one start"),
+        (["S.S+"], "exactly one start"),
+        (["S.."], "at least one terminal"),
+        ([], "non-empty"),
+        ("S.+", "non-empty list"),
+    ],
 )
 def test_malformed_maps_raise(grid, message):
     with pytest.raises(ValueError, match=message):
