@@ -7,10 +7,13 @@ A policy is an action per state, shape ``(n_states,)``, or action probabilities,
 from __future__ import annotations
 
 import numpy as np
+from numba.extending import register_jitable
 
-from tdlib.worlds import ACTION_ARROWS
+from tdlib.validation import check_in_range
+from tdlib.worlds import ACTION_ARROWS, uniform_index
 
 
+@register_jitable
 def sample_action(probs: np.ndarray, state: int, rng: np.random.Generator) -> int:
     """Draw an action from row ``state`` of ``probs`` (shape ``(n_states, n_actions)``).
 
@@ -29,6 +32,93 @@ def sample_action(probs: np.ndarray, state: int, rng: np.random.Generator) -> in
         if u < cumulative:
             return a
     return n_actions - 1
+
+
+@register_jitable(inline="always")
+def max_value(Q: np.ndarray, state: int) -> float:
+    """``max_a Q(state, a)`` for ``Q`` of shape ``(n_states, n_actions)``."""
+    best = Q[state, 0]
+    for a in range(1, Q.shape[1]):
+        if Q[state, a] > best:
+            best = Q[state, a]
+    return best
+
+
+@register_jitable
+def greedy_action(Q: np.ndarray, state: int, rng: np.random.Generator) -> int:
+    """``argmax_a Q(state, a)``, ties broken uniformly at random.
+
+    One draw from ``rng`` only when several actions tie for the best, so that no action
+    is preferred just for coming first (the original code's ``argmax`` always took it).
+    """
+    best, best_action, ties = Q[state, 0], 0, 1
+    for a in range(1, Q.shape[1]):
+        if Q[state, a] > best:
+            best, best_action, ties = Q[state, a], a, 1
+        elif Q[state, a] == best:
+            ties += 1
+    if ties == 1:
+        return best_action
+    pick = uniform_index(ties, rng)
+    for a in range(Q.shape[1]):
+        if Q[state, a] == best:
+            if pick == 0:
+                return a
+            pick -= 1
+    return best_action
+
+
+@register_jitable
+def epsilon_greedy_action(
+    Q: np.ndarray, state: int, epsilon: float, rng: np.random.Generator
+) -> int:
+    """With probability epsilon a uniformly random action, else the greedy one.
+
+    One draw decides both: a draw ``u < epsilon`` is uniform on [0, epsilon), so
+    ``u / epsilon`` picks the random action. Every one of the ``n_actions`` actions can be
+    explored, whatever the current policy prefers (the original code inferred the
+    number of actions from the policy's contents). Sutton & Barto 2018, section 5.4.
+    """
+    if epsilon > 0.0:
+        u = rng.random()
+        if u < epsilon:
+            return min(int(u / epsilon * Q.shape[1]), Q.shape[1] - 1)
+    return greedy_action(Q, state, rng)
+
+
+@register_jitable
+def epsilon_soft_action(
+    action: int, n_actions: int, epsilon: float, rng: np.random.Generator
+) -> int:
+    """Follow a fixed ``action`` except, with probability epsilon, a uniform random one
+    (how the post's fixed behaviour policy mu explores). One draw when epsilon > 0."""
+    if epsilon > 0.0:
+        u = rng.random()
+        if u < epsilon:
+            return min(int(u / epsilon * n_actions), n_actions - 1)
+    return action
+
+
+@register_jitable
+def epsilon_greedy_probability(Q: np.ndarray, state: int, action: int, epsilon: float) -> float:
+    """pi(action | state) of the epsilon-greedy policy on ``Q``.
+
+    ``epsilon / |A|`` for every action, plus ``(1 - epsilon) / k`` for each of the k
+    actions tied for the best (the random tie-break shares the greedy mass).
+    """
+    n_actions = Q.shape[1]
+    best = max_value(Q, state)
+    ties = 0
+    for a in range(n_actions):
+        if Q[state, a] == best:
+            ties += 1
+    greedy_share = (1.0 - epsilon) / ties if Q[state, action] == best else 0.0
+    return epsilon / n_actions + greedy_share
+
+
+def check_epsilon(epsilon: float) -> float:
+    """The exploration rate: ``epsilon`` in [0, 1]."""
+    return check_in_range("epsilon", epsilon, 0.0, 1.0)
 
 
 def policy_from_arrows(env, rows: list[str]) -> np.ndarray:
@@ -60,3 +150,15 @@ def optimal_policy(env) -> np.ndarray:
     """The optimal policy of the cleaning-robot world (gamma = 1 or 0.999), as the post
     prints it: ``> > > *`` / ``^ # ^ *`` / ``^ < < <``. Shape ``(n_states,)``."""
     return policy_from_arrows(env, ["> > > *", "^ # ^ *", "^ < < <"])
+
+
+def exploratory_policy(env) -> np.ndarray:
+    """The post's behaviour policy mu for Q-learning in the cleaning-robot world:
+    ``> > > *`` / ``^ # ^ *`` / ``^ > ^ <`` (sub-optimal in (2, 1) and (3, 1))."""
+    return policy_from_arrows(env, ["> > > *", "^ # ^ *", "^ > ^ <"])
+
+
+def adversarial_policy(env) -> np.ndarray:
+    """The post's adversarial mu, pushing away from the station towards the stairs:
+    ``v < v *`` / ``v # > *`` / ``> > > ^``."""
+    return policy_from_arrows(env, ["v < v *", "v # > *", "> > > ^"])

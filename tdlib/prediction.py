@@ -1,11 +1,13 @@
-"""Episode loops that estimate U for a fixed policy.
+"""Episode loops that estimate U for a fixed policy: TD(0), TD(lambda) and Monte Carlo.
 
 A prediction episode is sampled first and learned from second: the policy does not
 depend on U, so this gives exactly the numbers of an interleaved loop, and the same
 learning loop replays a given trajectory (the post's worked episode) or a sampled one.
-The inner loops (``sample_into``, ``learn_td0``) take arrays, scalars and a generator
-only, so that numba can compile them; the other functions are the learner-facing
-wrappers that validate their input and build records.
+The loops (``sample_into``, ``learn_*``, ``prediction_episodes``) take arrays, scalars and
+a generator only; ``tdlib.experiments`` compiles ``prediction_episodes`` with numba for
+bulk runs, and the walk-throughs call the same functions uncompiled, with a log array
+that records every update. The other functions are learner-facing wrappers that
+validate their input and build ``Update`` records.
 """
 
 from __future__ import annotations
@@ -14,17 +16,26 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numba.extending import register_jitable
 
 from tdlib.dp import policy_probabilities
 from tdlib.policies import sample_action
-from tdlib.rules import Update, td0_update
-from tdlib.validation import check_alpha, check_gamma, check_positive_int
+from tdlib.rules import TRACE_KINDS, Update, mc_update, td0_update, td_lambda_update
+from tdlib.validation import (
+    all_finite,
+    check_alpha,
+    check_gamma,
+    check_in_range,
+    check_positive_int,
+)
 from tdlib.worlds import exploring_start, sample_transition
 
-# Columns of a TD(0) log row, written by ``learn_td0``.
+TD0, TD_LAMBDA, MC = 0, 1, 2
+ALGORITHMS = {"td0": TD0, "td_lambda": TD_LAMBDA, "mc": MC}
+
+# Columns of a log row, written by the ``learn_*`` loops; a log with zero rows records nothing.
 LOG_STATE, LOG_REWARD, LOG_NEXT, LOG_TERMINATED, LOG_OLD, LOG_TARGET, LOG_DELTA, LOG_NEW = range(8)
-TD0_LOG_FIELDS = 8
-NO_LOG = np.zeros((0, TD0_LOG_FIELDS))
+LOG_FIELDS = 8
 
 
 @dataclass(frozen=True)
@@ -49,6 +60,7 @@ class Episode:
         return len(self.rewards)
 
 
+@register_jitable
 def sample_into(
     outcome_prob: np.ndarray,
     outcome_next: np.ndarray,
@@ -95,6 +107,7 @@ def sample_into(
     return max_steps, False
 
 
+@register_jitable
 def learn_td0(
     U: np.ndarray,
     states: np.ndarray,
@@ -114,22 +127,213 @@ def learn_td0(
         length: T, the number of transitions.
         terminated: whether the last transition entered a terminal.
         alpha, gamma: step size and discount.
-        log: shape ``(T, TD0_LOG_FIELDS)`` to record each update (columns ``LOG_*``), or
-            ``NO_LOG`` (zero rows) to record nothing.
+        log: shape ``(T, LOG_FIELDS)`` to record each update (columns ``LOG_*``), or zero
+            rows to record nothing.
     """
     for t in range(length):
         done = terminated and t == length - 1
         old = U[states[t]]
         target, delta = td0_update(U, states[t], rewards[t], states[t + 1], done, alpha, gamma)
         if log.shape[0] > 0:
-            log[t, LOG_STATE] = states[t]
-            log[t, LOG_REWARD] = rewards[t]
-            log[t, LOG_NEXT] = states[t + 1]
-            log[t, LOG_TERMINATED] = done
-            log[t, LOG_OLD] = old
-            log[t, LOG_TARGET] = target
-            log[t, LOG_DELTA] = delta
-            log[t, LOG_NEW] = U[states[t]]
+            write_log(
+                log, t, states[t], rewards[t], states[t + 1], done, old, target, delta, U[states[t]]
+            )
+
+
+@register_jitable
+def learn_td_lambda(
+    U: np.ndarray,
+    trace: np.ndarray,
+    states: np.ndarray,
+    rewards: np.ndarray,
+    length: int,
+    terminated: bool,
+    alpha: float,
+    gamma: float,
+    lam: float,
+    kind: int,
+    log: np.ndarray,
+    trace_log: np.ndarray,
+) -> None:
+    """Apply TD(lambda) at each transition of one episode; traces start at zero.
+
+    Args:
+        U, trace: shape ``(n_states,)``, in place (``trace`` is reset first: the
+            original code's missing reset between episodes is a bug).
+        states, rewards, length, terminated: the episode.
+        alpha, gamma, lam: step size, discount, trace decay.
+        kind: trace kind (``tdlib.rules.ACCUMULATING``, ``REPLACING``, ``DUTCH``).
+        log: as in ``learn_td0``; ``LOG_OLD`` / ``LOG_NEW`` are U(s_t) before and after.
+        trace_log: shape ``(T, n_states)`` for the traces after each update, or zero rows.
+    """
+    for s in range(trace.shape[0]):
+        trace[s] = 0.0
+    for t in range(length):
+        done = terminated and t == length - 1
+        old = U[states[t]]
+        target, delta = td_lambda_update(
+            U, trace, states[t], rewards[t], states[t + 1], done, alpha, gamma, lam, kind
+        )
+        if log.shape[0] > 0:
+            write_log(
+                log, t, states[t], rewards[t], states[t + 1], done, old, target, delta, U[states[t]]
+            )
+        if trace_log.shape[0] > 0:
+            for s in range(trace.shape[0]):
+                trace_log[t, s] = trace[s]
+
+
+@register_jitable
+def learn_mc(
+    U: np.ndarray,
+    states: np.ndarray,
+    rewards: np.ndarray,
+    length: int,
+    terminated: bool,
+    alpha: float,
+    gamma: float,
+    log: np.ndarray,
+) -> None:
+    """Constant-alpha every-visit Monte Carlo at the end of one episode.
+
+    The return is accumulated backwards, ``G_t = r_{t+1} + gamma G_{t+1}``, and every
+    visit is moved towards its own return, latest first (Sutton & Barto 2018, eq. 6.1).
+    A truncated episode's returns lack what would have followed; that is MC's price.
+
+    Args:
+        as ``learn_td0``; log row ``k`` records the k-th update, that of ``t = T - 1 - k``.
+    """
+    ret = 0.0
+    for k in range(length):
+        t = length - 1 - k
+        ret = rewards[t] + gamma * ret
+        old = U[states[t]]
+        delta = mc_update(U, states[t], ret, alpha)
+        if log.shape[0] > 0:
+            done = terminated and t == length - 1
+            write_log(
+                log, k, states[t], rewards[t], states[t + 1], done, old, ret, delta, U[states[t]]
+            )
+
+
+@register_jitable
+def write_log(
+    log: np.ndarray,
+    row: int,
+    state: int,
+    reward: float,
+    next_state: int,
+    terminated: bool,
+    old: float,
+    target: float,
+    delta: float,
+    new: float,
+) -> None:
+    """Write one update into row ``row`` of ``log`` (columns ``LOG_*``)."""
+    log[row, LOG_STATE] = state
+    log[row, LOG_REWARD] = reward
+    log[row, LOG_NEXT] = next_state
+    log[row, LOG_TERMINATED] = terminated
+    log[row, LOG_OLD] = old
+    log[row, LOG_TARGET] = target
+    log[row, LOG_DELTA] = delta
+    log[row, LOG_NEW] = new
+
+
+@register_jitable
+def prediction_episodes(
+    algorithm: int,
+    outcome_prob: np.ndarray,
+    outcome_next: np.ndarray,
+    outcome_reward: np.ndarray,
+    outcome_terminated: np.ndarray,
+    probs: np.ndarray,
+    starts: np.ndarray,
+    alpha: float,
+    gamma: float,
+    lam: float,
+    kind: int,
+    first: int,
+    last: int,
+    record_every: int,
+    rng: np.random.Generator,
+    U: np.ndarray,
+    trace: np.ndarray,
+    returns: np.ndarray,
+    lengths: np.ndarray,
+    history: np.ndarray,
+    states: np.ndarray,
+    actions: np.ndarray,
+    rewards: np.ndarray,
+    log: np.ndarray,
+    trace_log: np.ndarray,
+) -> int:
+    """Episodes ``first .. last - 1`` of one prediction run (the engine's inner loop).
+
+    Args:
+        algorithm: ``TD0``, ``TD_LAMBDA`` or ``MC``.
+        outcome_*: the world's outcome arrays, shape ``(n_states, n_actions, n_outcomes)``.
+        probs: the policy's action probabilities, shape ``(n_states, n_actions)``.
+        starts: the start states to draw from uniformly (one entry: a fixed start, no draw).
+        alpha, gamma, lam, kind: the rule's parameters (lam and kind used by TD(lambda)).
+        first, last: the episode range; a run is split into such chunks.
+        record_every: store U in ``history[(e + 1) // record_every]`` after every
+            ``record_every``-th episode e; 0 for never.
+        rng: the run's generator.
+        U, trace: shape ``(n_states,)``, carried across chunks, in place.
+        returns, lengths: shape ``(episodes,)``: each episode's summed reward and steps.
+        history: shape ``(n_records, n_states)``.
+        states, actions, rewards: episode buffers, shapes ``(max_steps + 1,)``,
+            ``(max_steps,)``, ``(max_steps,)``: their length caps each episode.
+        log, trace_log: zero-row arrays (bulk runs record nothing).
+
+    Returns:
+        The first episode after which U held inf or NaN, or -1.
+    """
+    for episode in range(first, last):
+        start = starts[0] if starts.shape[0] == 1 else exploring_start(starts, rng)
+        length, terminated = sample_into(
+            outcome_prob,
+            outcome_next,
+            outcome_reward,
+            outcome_terminated,
+            probs,
+            start,
+            rng,
+            states,
+            actions,
+            rewards,
+        )
+        if algorithm == TD0:
+            learn_td0(U, states, rewards, length, terminated, alpha, gamma, log)
+        elif algorithm == TD_LAMBDA:
+            learn_td_lambda(
+                U,
+                trace,
+                states,
+                rewards,
+                length,
+                terminated,
+                alpha,
+                gamma,
+                lam,
+                kind,
+                log,
+                trace_log,
+            )
+        else:
+            learn_mc(U, states, rewards, length, terminated, alpha, gamma, log)
+        total = 0.0
+        for t in range(length):
+            total += rewards[t]
+        returns[episode] = total
+        lengths[episode] = length
+        if not all_finite(U):
+            return episode
+        if record_every > 0 and (episode + 1) % record_every == 0:
+            for s in range(U.shape[0]):
+                history[(episode + 1) // record_every, s] = U[s]
+    return -1
 
 
 def episode_from_cells(env, cells: Sequence[tuple[int, int]]) -> Episode:
@@ -179,7 +383,7 @@ def sample_episode(
     if start is not None and exploring_starts:
         raise ValueError("give either start or exploring_starts=True, not both")
     if exploring_starts:
-        s0 = exploring_start(env.nonterminal, rng)
+        s0 = int(exploring_start(env.nonterminal_states, rng))
     elif start is not None:
         s0 = env.to_state(start)
     else:
@@ -204,94 +408,91 @@ def sample_episode(
     )
 
 
-def td0_episode(
-    U: np.ndarray, episode: Episode, alpha: float, gamma: float
+def learn_episode(
+    U: np.ndarray,
+    episode: Episode,
+    *,
+    alpha: float,
+    gamma: float,
+    algorithm: str = "td0",
+    lam: float | None = None,
+    trace: str = "accumulating",
 ) -> tuple[np.ndarray, list[Update]]:
-    """TD(0) along one episode, recording every update.
+    """Learn from one episode, recording every update (for walk-throughs and widgets).
 
     Args:
         U: utilities before the episode, shape ``(n_states,)`` (not modified).
         episode: from ``episode_from_cells`` or ``sample_episode``.
         alpha: step size in (0, 1].
         gamma: discount factor in [0, 1].
+        algorithm: ``"td0"``, ``"td_lambda"`` or ``"mc"``.
+        lam: trace decay in [0, 1], for ``"td_lambda"`` only.
+        trace: ``"accumulating"``, ``"replacing"`` or ``"dutch"``, for ``"td_lambda"``.
 
     Returns:
         ``(U_after, updates)``: the utilities after the episode and one ``Update`` per
-        transition, ``k = 1 .. T``.
+        transition, ``k = 1 .. T`` in the order the updates were made (MC: last first);
+        TD(lambda) updates carry the traces after the update, shape ``(n_states,)``.
     """
+    code, lam, kind = check_prediction_algorithm(algorithm, lam, trace)
     alpha, gamma = check_alpha(alpha), check_gamma(gamma)
     U = np.array(U, dtype=float)
     T = len(episode)
-    log = np.zeros((T, TD0_LOG_FIELDS))
-    learn_td0(U, episode.states, episode.rewards, T, episode.terminated, alpha, gamma, log)
-    actions = episode.actions
-    updates = [
-        Update(
-            k=t + 1,
-            state=int(row[LOG_STATE]),
-            action=None if actions is None else int(actions[t]),
-            reward=float(row[LOG_REWARD]),
-            next_state=int(row[LOG_NEXT]),
-            next_action=None,
-            terminated=bool(row[LOG_TERMINATED]),
-            old_value=float(row[LOG_OLD]),
-            target=float(row[LOG_TARGET]),
-            delta=float(row[LOG_DELTA]),
-            new_value=float(row[LOG_NEW]),
+    log = np.zeros((T, LOG_FIELDS))
+    traces = np.zeros((T if code == TD_LAMBDA else 0, U.shape[0]))
+    args = (episode.states, episode.rewards, T, episode.terminated, alpha, gamma)
+    if code == TD0:
+        learn_td0(U, *args, log)
+    elif code == TD_LAMBDA:
+        learn_td_lambda(U, np.zeros_like(U), *args[:-2], alpha, gamma, lam, kind, log, traces)
+    else:
+        learn_mc(U, *args, log)
+    updates = []
+    for k, row in enumerate(log):
+        t = T - 1 - k if code == MC else k
+        updates.append(
+            Update(
+                k=k + 1,
+                state=int(row[LOG_STATE]),
+                action=None if episode.actions is None else int(episode.actions[t]),
+                reward=float(row[LOG_REWARD]),
+                next_state=int(row[LOG_NEXT]),
+                next_action=None,
+                terminated=bool(row[LOG_TERMINATED]),
+                old_value=float(row[LOG_OLD]),
+                target=float(row[LOG_TARGET]),
+                delta=float(row[LOG_DELTA]),
+                new_value=float(row[LOG_NEW]),
+                trace=traces[k].copy() if code == TD_LAMBDA else None,
+            )
         )
-        for t, row in enumerate(log)
-    ]
     return U, updates
 
 
-def td0_prediction(
-    env,
-    policy: np.ndarray,
-    *,
-    episodes: int,
-    alpha: float,
-    gamma: float,
-    rng: np.random.Generator,
-    exploring_starts: bool = False,
-    init: float = 0.0,
-    max_steps: int = 1000,
-) -> np.ndarray:
-    """Estimate the utilities of ``policy`` with TD(0) over many episodes.
-
-    Args:
-        env: a world.
-        policy: an action per state ``(n_states,)`` or probabilities ``(n_states, n_actions)``.
-        episodes: number of episodes, >= 1.
-        alpha, gamma: step size in (0, 1], discount in [0, 1].
-        rng: the generator.
-        exploring_starts: start each episode in a uniformly drawn non-terminal state.
-        init: initial value of every non-terminal state (terminals stay 0).
-        max_steps: cap on each episode's length.
+def check_prediction_algorithm(
+    algorithm: str, lam: float | None, trace: str
+) -> tuple[int, float, int]:
+    """Validate a prediction algorithm's name, lam and trace kind.
 
     Returns:
-        U, shape ``(n_states,)``, in the reward-on-arrival convention (``tdlib.dp``'s "td").
+        ``(algorithm code, lam as float (0 when unused), trace kind code)``.
     """
-    probs = policy_probabilities(env, policy)
-    alpha, gamma = check_alpha(alpha), check_gamma(gamma)
-    episodes = check_positive_int("episodes", episodes)
-    max_steps = check_positive_int("max_steps", max_steps)
-    U = np.where(env.nonterminal, float(init), 0.0)
-    states = np.zeros(max_steps + 1, dtype=np.int64)
-    actions = np.zeros(max_steps, dtype=np.int64)
-    rewards = np.zeros(max_steps)
-    for _ in range(episodes):
-        s0 = exploring_start(env.nonterminal, rng) if exploring_starts else env.start_state
-        length, terminated = sample_into(
-            env.outcome_prob,
-            env.outcome_next,
-            env.outcome_reward,
-            env.outcome_terminated,
-            probs,
-            s0,
-            rng,
-            states,
-            actions,
-            rewards,
+    if algorithm not in ALGORITHMS:
+        raise ValueError(f"algorithm must be one of {sorted(ALGORITHMS)!r}, got {algorithm!r}")
+    kind = check_trace(trace)
+    if algorithm == "td_lambda":
+        if lam is None:
+            raise ValueError("lam is required for 'td_lambda': a number in [0, 1]")
+        return ALGORITHMS[algorithm], check_in_range("lam", lam, 0.0, 1.0), kind
+    if lam is not None:
+        raise ValueError(
+            f"lam is used only by the lambda algorithms, not by {algorithm!r}; leave it None"
         )
-        learn_td0(U, states, rewards, length, terminated, alpha, gamma, NO_LOG)
-    return U
+    return ALGORITHMS[algorithm], 0.0, kind
+
+
+def check_trace(trace: str) -> int:
+    """The trace kind's code; ``ValueError`` for anything but the three names."""
+    if trace not in TRACE_KINDS:
+        raise ValueError(f"trace must be one of {sorted(TRACE_KINDS)!r}, got {trace!r}")
+    return TRACE_KINDS[trace]

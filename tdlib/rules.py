@@ -2,8 +2,13 @@
 
 The walk-throughs, the widgets, the episode loops and the fast multi-run engine all call
 these functions. They take numpy arrays and scalars only (no classes or dicts), update
-the table in place and return the terms a learner wants to see, so numba can compile
-them unchanged and the uncompiled call gives the same numbers.
+the table in place and return the terms a learner wants to see. ``register_jitable``
+leaves each one a plain Python function when called from Python and lets numba compile
+it, unchanged, inside the engine's loops; sums are written as loops so that both give
+the same numbers bit for bit.
+
+Eligibility traces are decayed first and then marked for the current state, so the
+trace a learner sees at step t already includes the visit at t (the post's 1, 0.5, 1.25).
 """
 
 from __future__ import annotations
@@ -11,8 +16,16 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba.extending import register_jitable
+
+from tdlib.policies import epsilon_greedy_probability, max_value
+
+# Trace kinds, as integers for the compiled loops.
+ACCUMULATING, REPLACING, DUTCH = 0, 1, 2
+TRACE_KINDS = {"accumulating": ACCUMULATING, "replacing": REPLACING, "dutch": DUTCH}
 
 
+@register_jitable
 def td0_update(
     U: np.ndarray,
     state: int,
@@ -44,6 +57,262 @@ def td0_update(
     delta = target - U[state]
     U[state] += alpha * delta
     return target, delta
+
+
+@register_jitable
+def visited_trace(trace: float, alpha: float, kind: int) -> float:
+    """The eligibility trace of the entry just visited, from its decayed value.
+
+    accumulating ``e + 1``; replacing ``1``; dutch ``(1 - alpha) e + 1`` (Sutton & Barto
+    2018, eqs. 12.5 and 12.11 with one-hot features; the post, section TD(lambda)).
+
+    Args:
+        trace: the entry's trace after this step's decay by gamma * lambda.
+        alpha: the step size (used by dutch traces).
+        kind: ``ACCUMULATING``, ``REPLACING`` or ``DUTCH``.
+    """
+    if kind == ACCUMULATING:
+        return trace + 1.0
+    if kind == REPLACING:
+        return 1.0
+    return (1.0 - alpha) * trace + 1.0
+
+
+@register_jitable
+def td_lambda_update(
+    U: np.ndarray,
+    trace: np.ndarray,
+    state: int,
+    reward: float,
+    next_state: int,
+    terminated: bool,
+    alpha: float,
+    gamma: float,
+    lam: float,
+    kind: int,
+) -> tuple[float, float]:
+    """TD(lambda), backward view: one TD error, every state moved by its trace.
+
+    ``delta = r + gamma U(s') - U(s)``; ``e <- gamma lambda e``, then mark s
+    (``visited_trace``);
+    ``U <- U + alpha delta e`` (Sutton & Barto 2018, section 12.2; the post, TD(lambda)).
+
+    Args:
+        U: utilities, shape ``(n_states,)``, in place.
+        trace: eligibility traces, shape ``(n_states,)``, in place.
+        state, reward, next_state, terminated: the transition.
+        alpha, gamma, lam: step size, discount, trace-decay parameter.
+        kind: trace kind (``ACCUMULATING``, ``REPLACING``, ``DUTCH``).
+
+    Returns:
+        ``(target, delta)``.
+    """
+    target = reward + gamma * (1.0 - terminated) * U[next_state]
+    delta = target - U[state]
+    for s in range(U.shape[0]):
+        trace[s] *= gamma * lam
+    trace[state] = visited_trace(trace[state], alpha, kind)
+    for s in range(U.shape[0]):
+        U[s] += alpha * delta * trace[s]
+    return target, delta
+
+
+@register_jitable
+def mc_update(U: np.ndarray, state: int, ret: float, alpha: float) -> float:
+    """Constant-alpha Monte Carlo: move ``U(s)`` towards the return that followed it.
+
+    ``U(s) <- U(s) + alpha (G - U(s))`` (Sutton & Barto 2018, eq. 6.1).
+
+    Args:
+        U: utilities, shape ``(n_states,)``, in place.
+        state: s.
+        ret: G, the return from s to the end of the episode.
+        alpha: step size.
+
+    Returns:
+        delta, ``G - U(s)`` before the update.
+    """
+    delta = ret - U[state]
+    U[state] += alpha * delta
+    return delta
+
+
+@register_jitable
+def sarsa_update(
+    Q: np.ndarray,
+    state: int,
+    action: int,
+    reward: float,
+    next_state: int,
+    next_action: int,
+    terminated: bool,
+    alpha: float,
+    gamma: float,
+) -> tuple[float, float]:
+    """SARSA: bootstrap on the action the agent will actually take next.
+
+    ``Q(s, a) <- Q(s, a) + alpha (r + gamma Q(s', a') - Q(s, a))``
+    (Sutton & Barto 2018, eq. 6.7; the post, section SARSA).
+
+    Args:
+        Q: action values, shape ``(n_states, n_actions)``, in place.
+        state, action, reward, next_state, next_action, terminated: the tuple
+            (s, a, r, s', a') and whether s' ended the episode.
+        alpha, gamma: step size and discount.
+
+    Returns:
+        ``(target, delta)``.
+    """
+    target = reward + gamma * (1.0 - terminated) * Q[next_state, next_action]
+    delta = target - Q[state, action]
+    Q[state, action] += alpha * delta
+    return target, delta
+
+
+@register_jitable
+def q_learning_update(
+    Q: np.ndarray,
+    state: int,
+    action: int,
+    reward: float,
+    next_state: int,
+    terminated: bool,
+    alpha: float,
+    gamma: float,
+) -> tuple[float, float]:
+    """Q-learning: bootstrap on the best action in s', whatever the agent does next.
+
+    ``Q(s, a) <- Q(s, a) + alpha (r + gamma max_a' Q(s', a') - Q(s, a))``
+    (Sutton & Barto 2018, eq. 6.8; the post, section Q-learning).
+
+    Returns:
+        ``(target, delta)``.
+    """
+    target = reward + gamma * (1.0 - terminated) * max_value(Q, next_state)
+    delta = target - Q[state, action]
+    Q[state, action] += alpha * delta
+    return target, delta
+
+
+@register_jitable
+def expected_sarsa_update(
+    Q: np.ndarray,
+    state: int,
+    action: int,
+    reward: float,
+    next_state: int,
+    terminated: bool,
+    alpha: float,
+    gamma: float,
+    epsilon: float,
+) -> tuple[float, float]:
+    """Expected SARSA: bootstrap on the expected value of s' under the epsilon-greedy policy.
+
+    ``Q(s, a) <- Q(s, a) + alpha (r + gamma sum_a' pi(a'|s') Q(s', a') - Q(s, a))``
+    (Sutton & Barto 2018, eq. 6.9). With epsilon = 0 this is Q-learning's target.
+
+    Returns:
+        ``(target, delta)``.
+    """
+    expected = 0.0
+    for a in range(Q.shape[1]):
+        expected += epsilon_greedy_probability(Q, next_state, a, epsilon) * Q[next_state, a]
+    target = reward + gamma * (1.0 - terminated) * expected
+    delta = target - Q[state, action]
+    Q[state, action] += alpha * delta
+    return target, delta
+
+
+@register_jitable
+def sarsa_lambda_update(
+    Q: np.ndarray,
+    trace: np.ndarray,
+    state: int,
+    action: int,
+    reward: float,
+    next_state: int,
+    next_action: int,
+    terminated: bool,
+    alpha: float,
+    gamma: float,
+    lam: float,
+    kind: int,
+) -> tuple[float, float]:
+    """SARSA(lambda): SARSA's TD error, every pair moved by its trace.
+
+    ``delta = r + gamma Q(s', a') - Q(s, a)``; ``e <- gamma lambda e``, mark (s, a)
+    (``visited_trace``);
+    ``Q <- Q + alpha delta e`` (Sutton & Barto 2018, section 12.7).
+
+    Args:
+        Q, trace: shape ``(n_states, n_actions)``, in place.
+
+    Returns:
+        ``(target, delta)``.
+    """
+    target = reward + gamma * (1.0 - terminated) * Q[next_state, next_action]
+    delta = target - Q[state, action]
+    _scale(trace, gamma * lam)
+    trace[state, action] = visited_trace(trace[state, action], alpha, kind)
+    _add_traced(Q, trace, alpha * delta)
+    return target, delta
+
+
+@register_jitable
+def watkins_q_lambda_update(
+    Q: np.ndarray,
+    trace: np.ndarray,
+    state: int,
+    action: int,
+    reward: float,
+    next_state: int,
+    next_action: int,
+    terminated: bool,
+    alpha: float,
+    gamma: float,
+    lam: float,
+    kind: int,
+) -> tuple[float, float]:
+    """Watkins's Q(lambda): Q-learning's TD error, traces cut after an exploratory action.
+
+    ``delta = r + gamma max_a' Q(s', a') - Q(s, a)``; ``e <- gamma lambda e``, mark (s, a);
+    ``Q <- Q + alpha delta e``; then, if a' was not greedy in s' (a tie for the best
+    counts as greedy), ``e <- 0``: the return after an exploratory action says nothing
+    about the greedy policy (Sutton & Barto 2018, section 12.10; Watkins 1989).
+
+    Args:
+        Q, trace: shape ``(n_states, n_actions)``, in place.
+        next_action: a', the action the behaviour will take in s'.
+
+    Returns:
+        ``(target, delta)``.
+    """
+    best = max_value(Q, next_state)
+    exploratory = Q[next_state, next_action] < best
+    target = reward + gamma * (1.0 - terminated) * best
+    delta = target - Q[state, action]
+    _scale(trace, gamma * lam)
+    trace[state, action] = visited_trace(trace[state, action], alpha, kind)
+    _add_traced(Q, trace, alpha * delta)
+    if exploratory:
+        _scale(trace, 0.0)
+    return target, delta
+
+
+# Element loops rather than array expressions: the compiled kernels run without numba's
+# reference counting (no temporary arrays or views), which makes them several times faster.
+@register_jitable
+def _scale(trace: np.ndarray, factor: float) -> None:
+    for s in range(trace.shape[0]):
+        for a in range(trace.shape[1]):
+            trace[s, a] *= factor
+
+
+@register_jitable
+def _add_traced(table: np.ndarray, trace: np.ndarray, step: float) -> None:
+    for s in range(table.shape[0]):
+        for a in range(table.shape[1]):
+            table[s, a] += step * trace[s, a]
 
 
 @dataclass(frozen=True)

@@ -8,6 +8,9 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+from numba.extending import register_jitable
+
 
 def check_in_range(
     name: str,
@@ -73,3 +76,12 @@ def _is_integer(value: object) -> bool:
         return int(value) == value  # type: ignore[call-overload]
     except (TypeError, ValueError):
         return False
+
+
+@register_jitable
+def all_finite(x: np.ndarray) -> bool:
+    """Whether every entry of the vector ``x`` (shape ``(n,)``) is finite; numba compiles it."""
+    for i in range(x.shape[0]):
+        if not math.isfinite(x[i]):
+            return False
+    return True

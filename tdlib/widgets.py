@@ -16,7 +16,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from tdlib.plotting import GridView
-from tdlib.prediction import Episode, td0_episode
+from tdlib.prediction import Episode, learn_episode
 from tdlib.rules import Update
 
 
@@ -163,7 +163,7 @@ class TD0StepThrough(widgets.VBox):
     def _replay(self) -> None:
         """Recompute the records with the sliders' alpha and gamma, then redraw."""
         self.alpha, self.gamma = self.alpha_slider.value, self.gamma_slider.value
-        _, self.updates = td0_episode(self.U0, self.episode, self.alpha, self.gamma)
+        _, self.updates = learn_episode(self.U0, self.episode, alpha=self.alpha, gamma=self.gamma)
         values = [self.U0.copy()]
         for update in self.updates:
             U = values[-1].copy()

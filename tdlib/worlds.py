@@ -16,6 +16,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
+from numba.extending import register_jitable
 
 from tdlib.validation import check_in_range, check_index
 
@@ -159,6 +160,11 @@ class GridWorld:
         """Mask of the states an episode can be in: neither terminal nor obstacle."""
         return ~self.terminal & ~self.obstacle
 
+    @property
+    def nonterminal_states(self) -> np.ndarray:
+        """The states an episode can be in, ascending, shape ``(n_nonterminal,)``."""
+        return np.flatnonzero(self.nonterminal)
+
     # ------------------------------------------------------------------ dynamics
     def _move(self, state: int, action: int) -> int:
         row, col = divmod(state, self.n_cols)
@@ -235,7 +241,7 @@ class GridWorld:
                 f"options may hold 'exploring_starts' and 'start', got {sorted(unknown)!r}"
             )
         if options.get("exploring_starts"):
-            state = exploring_start(self.nonterminal, self.np_random)
+            state = int(exploring_start(self.nonterminal_states, self.np_random))
         elif options.get("start") is not None:
             state = self.to_state(options["start"])
             if self.terminal[state]:
@@ -343,6 +349,7 @@ class GridWorld:
         )
 
 
+@register_jitable(inline="always")
 def sample_transition(
     outcome_prob: np.ndarray,
     outcome_next: np.ndarray,
@@ -376,11 +383,21 @@ def sample_transition(
     return outcome_next[state, action, 0], outcome_reward[state, action, 0], True  # k == 0
 
 
-def exploring_start(nonterminal: np.ndarray, rng: np.random.Generator) -> int:
-    """A start state drawn uniformly among the non-terminal states (the mask
-    ``env.nonterminal``, shape ``(n_states,)``); one draw from ``rng``."""
-    candidates = np.flatnonzero(nonterminal)
-    return int(candidates[rng.integers(candidates.size)])
+@register_jitable(inline="always")
+def uniform_index(n: int, rng: np.random.Generator) -> int:
+    """An integer drawn uniformly from ``[0, n)`` with one ``rng.random()`` draw.
+
+    ``floor(u * n)``: compiled, it allocates nothing (numba's ``rng.integers`` builds a
+    one-element array per call), and compiled and uncompiled calls draw the same number.
+    """
+    return min(int(rng.random() * n), n - 1)
+
+
+@register_jitable
+def exploring_start(candidates: np.ndarray, rng: np.random.Generator) -> int:
+    """A start state drawn uniformly from ``candidates`` (``env.nonterminal_states``, the
+    states an episode can start in); one draw from ``rng``."""
+    return candidates[uniform_index(candidates.shape[0], rng)]
 
 
 def _check_map(grid: Sequence[str], terminal_rewards: Mapping[str, float]) -> tuple[str, ...]:

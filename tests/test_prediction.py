@@ -1,9 +1,8 @@
 import numpy as np
 import pytest
 
-from tdlib import dp
 from tdlib.policies import optimal_policy
-from tdlib.prediction import episode_from_cells, sample_episode, td0_episode, td0_prediction
+from tdlib.prediction import episode_from_cells, learn_episode, sample_episode
 from tdlib.worlds import cleaning_robot
 
 POST_EPISODE = [(1, 1), (1, 2), (1, 3), (1, 2), (1, 3), (2, 3), (3, 3), (4, 3)]
@@ -29,7 +28,7 @@ def test_the_posts_worked_episode(env):
     episode = episode_from_cells(env, POST_EPISODE)
     assert episode.terminated and len(episode) == 7
     np.testing.assert_allclose(episode.rewards, [-0.04] * 6 + [1.0])
-    U, updates = td0_episode(np.zeros(12), episode, alpha=0.1, gamma=0.9)
+    U, updates = learn_episode(np.zeros(12), episode, alpha=0.1, gamma=0.9)
     assert [(env.to_cell(u.state), round(u.new_value, 7)) for u in updates] == POST_UPDATES
     assert [u.k for u in updates] == list(range(1, 8))
     assert updates[-1].terminated and not any(u.terminated for u in updates[:-1])
@@ -41,7 +40,7 @@ def test_the_posts_worked_episode(env):
 
 def test_td0_episode_does_not_modify_its_input(env):
     U0 = np.zeros(12)
-    td0_episode(U0, episode_from_cells(env, POST_EPISODE), 0.1, 0.9)
+    learn_episode(U0, episode_from_cells(env, POST_EPISODE), alpha=0.1, gamma=0.9)
     assert not U0.any()
 
 
@@ -68,7 +67,7 @@ def test_sampled_episodes_are_seeded(env):
     assert a.terminated and env.terminal[a.states[-1]] and not env.terminal[a.states[:-1]].any()
     assert a.states[0] == env.start_state
     # A sampled episode replays through the same loop as a given one.
-    _, updates = td0_episode(np.zeros(12), a, 0.1, 0.9)
+    _, updates = learn_episode(np.zeros(12), a, alpha=0.1, gamma=0.9)
     assert [u.state for u in updates] == a.states[:-1].tolist()
     assert [u.action for u in updates] == a.actions.tolist()
 
@@ -77,25 +76,42 @@ def test_truncated_episode_is_not_terminated(env):
     always_left = np.full(12, 3)
     episode = sample_episode(env, always_left, np.random.default_rng(0), max_steps=20)
     assert len(episode) == 20 and not episode.terminated
-    _, updates = td0_episode(np.zeros(12), episode, 0.1, 0.9)
+    _, updates = learn_episode(np.zeros(12), episode, alpha=0.1, gamma=0.9)
     assert not any(u.terminated for u in updates)
 
 
-def test_td0_prediction_approaches_the_exact_policy_value(env):
-    pi = optimal_policy(env)
-    U = td0_prediction(
-        env,
-        pi,
-        episodes=20_000,
-        alpha=0.01,
-        gamma=0.999,
-        rng=np.random.default_rng(1),
-        exploring_starts=True,
+def test_td_lambda_records_carry_the_traces(env):
+    # Zero-reward world: only the +1 at the end is learned; with lambda it reaches every state.
+    world = cleaning_robot(step_reward=0.0)
+    episode = episode_from_cells(world, [(1, 1), (1, 2), (1, 3), (2, 3), (3, 3), (4, 3)])
+    U, updates = learn_episode(
+        np.zeros(12), episode, alpha=0.1, gamma=0.9, algorithm="td_lambda", lam=0.5
     )
-    exact = dp.policy_evaluation(env, pi, 0.999, convention="td")
-    error = np.abs(U - exact)[env.nonterminal]
-    assert error.max() < 0.1 and error.mean() < 0.04
-    assert (U[env.terminal] == 0).all()
+    decay = 0.9 * 0.5
+    # Only the last update has a non-zero TD error (1.0); every visited state gets 0.1 * its trace.
+    expected = {(3, 3): 1.0, (2, 3): decay, (1, 3): decay**2, (1, 2): decay**3, (1, 1): decay**4}
+    for cell, trace in expected.items():
+        assert U[world.to_state(cell)] == pytest.approx(0.1 * trace)
+        assert updates[-1].trace[world.to_state(cell)] == pytest.approx(trace)
+    assert [u.delta for u in updates[:-1]] == [0.0] * 4
+    U0, _ = learn_episode(np.zeros(12), episode, alpha=0.1, gamma=0.9)
+    assert np.count_nonzero(U0) == 1 and U0[world.to_state((3, 3))] == pytest.approx(0.1)
+
+
+def test_mc_moves_every_visit_towards_its_return(env):
+    episode = episode_from_cells(env, POST_EPISODE)
+    U, updates = learn_episode(np.zeros(12), episode, alpha=0.1, gamma=0.9, algorithm="mc")
+    # Latest first: G for (3,3) is 1.0; for (2,3) -0.04 + 0.9; ...
+    assert [env.to_cell(u.state) for u in updates] == POST_EPISODE[-2::-1]
+    assert updates[0].target == pytest.approx(1.0) and updates[1].target == pytest.approx(
+        -0.04 + 0.9
+    )
+    returns = [u.target for u in updates]
+    for later, earlier in zip(returns, returns[1:], strict=False):
+        assert earlier == pytest.approx(-0.04 + 0.9 * later)
+    # (1,3) is visited twice: both visits move it, the later one first.
+    first, second = (u for u in updates if env.to_cell(u.state) == (1, 3))
+    assert second.old_value == pytest.approx(first.new_value)
 
 
 @pytest.mark.parametrize(
@@ -106,18 +122,14 @@ def test_td0_prediction_approaches_the_exact_policy_value(env):
         ({"gamma": -1}, r"gamma must be in \[0, 1\], got -1"),
         ({"gamma": 1.5}, r"gamma must be in \[0, 1\]"),
         ({"alpha": "fast"}, "alpha must be a number"),
+        ({"algorithm": "td_lambda"}, "lam is required"),
+        ({"algorithm": "td_lambda", "lam": 1.5}, r"lam must be in \[0, 1\], got 1.5"),
+        ({"lam": 0.5}, "lam is used only by the lambda algorithms"),
+        ({"algorithm": "td2"}, "algorithm must be one of"),
+        ({"algorithm": "td_lambda", "lam": 0.5, "trace": "dutchess"}, "trace must be one of"),
     ],
 )
-def test_bad_hyperparameters_raise(env, kwargs, message):
+def test_bad_arguments_raise(env, kwargs, message):
     params = {"alpha": 0.1, "gamma": 0.9, **kwargs}
     with pytest.raises(ValueError, match=message):
-        td0_episode(np.zeros(12), episode_from_cells(env, POST_EPISODE), **params)
-    with pytest.raises(ValueError, match=message):
-        td0_prediction(env, optimal_policy(env), episodes=1, rng=np.random.default_rng(0), **params)
-
-
-def test_bad_episode_count_raises(env):
-    with pytest.raises(ValueError, match="episodes must be an integer >= 1, got 0"):
-        td0_prediction(
-            env, optimal_policy(env), episodes=0, alpha=0.1, gamma=0.9, rng=np.random.default_rng(0)
-        )
+        learn_episode(np.zeros(12), episode_from_cells(env, POST_EPISODE), **params)

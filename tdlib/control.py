@@ -1,0 +1,296 @@
+"""Episode loops that improve a policy: SARSA, Expected SARSA, Q-learning, SARSA(lambda)
+and Watkins's Q(lambda).
+
+The agent acts epsilon-greedily on its own Q, or, when a fixed behaviour policy mu is
+given, follows mu and explores with probability epsilon (the post's Q-learning set-up).
+The loops take arrays, scalars and a generator only; ``tdlib.experiments`` compiles
+``control_episodes`` with numba for bulk runs, and walk-throughs call ``control_episode``
+uncompiled with a log array that records every update.
+
+When the next action is chosen follows Sutton & Barto 2018 (chapter 6): SARSA and the
+lambda methods choose a' before the update (they need it for the target or the trace
+cut); Q-learning and Expected SARSA choose it after, from the updated Q.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba.extending import register_jitable
+
+from tdlib.policies import epsilon_greedy_action, epsilon_soft_action
+from tdlib.rules import (
+    expected_sarsa_update,
+    q_learning_update,
+    sarsa_lambda_update,
+    sarsa_update,
+    watkins_q_lambda_update,
+)
+from tdlib.worlds import exploring_start, sample_transition, uniform_index
+
+SARSA, EXPECTED_SARSA, Q_LEARNING, SARSA_LAMBDA, WATKINS_Q_LAMBDA = range(5)
+ALGORITHMS = {
+    "sarsa": SARSA,
+    "expected_sarsa": EXPECTED_SARSA,
+    "q_learning": Q_LEARNING,
+    "sarsa_lambda": SARSA_LAMBDA,
+    "watkins_q_lambda": WATKINS_Q_LAMBDA,
+}
+LAMBDA_ALGORITHMS = ("sarsa_lambda", "watkins_q_lambda")
+
+# Columns of a control log row.
+(
+    LOG_STATE,
+    LOG_ACTION,
+    LOG_REWARD,
+    LOG_NEXT,
+    LOG_NEXT_ACTION,
+    LOG_TERMINATED,
+    LOG_OLD,
+    LOG_TARGET,
+    LOG_DELTA,
+    LOG_NEW,
+) = range(10)
+LOG_FIELDS = 10
+
+
+@register_jitable
+def behave(
+    Q: np.ndarray,
+    state: int,
+    behaviour: np.ndarray,
+    use_behaviour: bool,
+    epsilon: float,
+    rng: np.random.Generator,
+) -> int:
+    """The action the agent takes in ``state``: epsilon-greedy on Q, or mu's action
+    ``behaviour[state]`` with epsilon exploration when ``use_behaviour``."""
+    if use_behaviour:
+        return epsilon_soft_action(behaviour[state], Q.shape[1], epsilon, rng)
+    return epsilon_greedy_action(Q, state, epsilon, rng)
+
+
+@register_jitable
+def control_episode(
+    algorithm: int,
+    outcome_prob: np.ndarray,
+    outcome_next: np.ndarray,
+    outcome_reward: np.ndarray,
+    outcome_terminated: np.ndarray,
+    start: int,
+    first_action: int,
+    behaviour: np.ndarray,
+    use_behaviour: bool,
+    alpha: float,
+    gamma: float,
+    lam: float,
+    epsilon: float,
+    kind: int,
+    max_steps: int,
+    rng: np.random.Generator,
+    Q: np.ndarray,
+    trace: np.ndarray,
+    log: np.ndarray,
+    trace_log: np.ndarray,
+) -> tuple[float, int, bool]:
+    """One control episode from ``start``, updating Q after every step.
+
+    Args:
+        algorithm: ``SARSA``, ``EXPECTED_SARSA``, ``Q_LEARNING``, ``SARSA_LAMBDA`` or
+            ``WATKINS_Q_LAMBDA``.
+        outcome_*: the world's outcome arrays, shape ``(n_states, n_actions, n_outcomes)``.
+        start: s_0.
+        first_action: a_0, or -1 to choose it with the behaviour.
+        behaviour: mu, an action per state, shape ``(n_states,)`` (read when ``use_behaviour``).
+        alpha, gamma, lam, epsilon, kind: the parameters (lam and kind for the lambda methods).
+        max_steps: cap on the episode's length.
+        rng: the run's generator.
+        Q, trace: shape ``(n_states, n_actions)``, in place; the lambda methods reset
+            ``trace`` first.
+        log: shape ``(max_steps, LOG_FIELDS)`` to record each update, or zero rows.
+        trace_log: shape ``(max_steps, n_states, n_actions)`` for the traces, or zero rows.
+
+    Returns:
+        ``(summed reward, steps, finite)``; ``finite`` is False if a TD error became inf
+        or NaN (the episode stops there).
+    """
+    traced = algorithm == SARSA_LAMBDA or algorithm == WATKINS_Q_LAMBDA
+    if traced:
+        for s in range(trace.shape[0]):
+            for a in range(trace.shape[1]):
+                trace[s, a] = 0.0
+    chooses_first = algorithm == SARSA or traced
+    state = start
+    action = (
+        first_action
+        if first_action >= 0
+        else behave(Q, state, behaviour, use_behaviour, epsilon, rng)
+    )
+    total = 0.0
+    for t in range(max_steps):
+        next_state, reward, done = sample_transition(
+            outcome_prob,
+            outcome_next,
+            outcome_reward,
+            outcome_terminated,
+            state,
+            action,
+            rng.random(),
+        )
+        total += reward
+        next_action = 0
+        if chooses_first and not done:
+            next_action = behave(Q, next_state, behaviour, use_behaviour, epsilon, rng)
+        old = Q[state, action]
+        if algorithm == SARSA:
+            target, delta = sarsa_update(
+                Q, state, action, reward, next_state, next_action, done, alpha, gamma
+            )
+        elif algorithm == EXPECTED_SARSA:
+            target, delta = expected_sarsa_update(
+                Q, state, action, reward, next_state, done, alpha, gamma, epsilon
+            )
+        elif algorithm == Q_LEARNING:
+            target, delta = q_learning_update(
+                Q, state, action, reward, next_state, done, alpha, gamma
+            )
+        elif algorithm == SARSA_LAMBDA:
+            target, delta = sarsa_lambda_update(
+                Q,
+                trace,
+                state,
+                action,
+                reward,
+                next_state,
+                next_action,
+                done,
+                alpha,
+                gamma,
+                lam,
+                kind,
+            )
+        else:
+            target, delta = watkins_q_lambda_update(
+                Q,
+                trace,
+                state,
+                action,
+                reward,
+                next_state,
+                next_action,
+                done,
+                alpha,
+                gamma,
+                lam,
+                kind,
+            )
+        if not chooses_first and not done:
+            next_action = behave(Q, next_state, behaviour, use_behaviour, epsilon, rng)
+        if log.shape[0] > 0:
+            log[t, LOG_STATE] = state
+            log[t, LOG_ACTION] = action
+            log[t, LOG_REWARD] = reward
+            log[t, LOG_NEXT] = next_state
+            log[t, LOG_NEXT_ACTION] = next_action
+            log[t, LOG_TERMINATED] = done
+            log[t, LOG_OLD] = old
+            log[t, LOG_TARGET] = target
+            log[t, LOG_DELTA] = delta
+            log[t, LOG_NEW] = Q[state, action]
+        if trace_log.shape[0] > 0:
+            for s in range(trace.shape[0]):
+                for a in range(trace.shape[1]):
+                    trace_log[t, s, a] = trace[s, a]
+        if not math.isfinite(delta):
+            return total, t + 1, False
+        if done:
+            return total, t + 1, True
+        state, action = next_state, next_action
+    return total, max_steps, True
+
+
+@register_jitable
+def control_episodes(
+    algorithm: int,
+    outcome_prob: np.ndarray,
+    outcome_next: np.ndarray,
+    outcome_reward: np.ndarray,
+    outcome_terminated: np.ndarray,
+    starts: np.ndarray,
+    random_first_action: bool,
+    behaviour: np.ndarray,
+    use_behaviour: bool,
+    alpha: float,
+    gamma: float,
+    lam: float,
+    epsilon: float,
+    kind: int,
+    first: int,
+    last: int,
+    record_every: int,
+    rng: np.random.Generator,
+    Q: np.ndarray,
+    trace: np.ndarray,
+    returns: np.ndarray,
+    lengths: np.ndarray,
+    history: np.ndarray,
+    max_steps: int,
+    log: np.ndarray,
+    trace_log: np.ndarray,
+) -> int:
+    """Episodes ``first .. last - 1`` of one control run (the engine's inner loop).
+
+    Args:
+        starts: start states to draw from uniformly (one entry: a fixed start, no draw).
+        random_first_action: draw a_0 uniformly (exploring starts) instead of behaving.
+        record_every: store Q in ``history[(e + 1) // record_every]`` after every
+            ``record_every``-th episode e; 0 for never.
+        Q, trace: shape ``(n_states, n_actions)``, carried across chunks, in place.
+        returns, lengths: shape ``(episodes,)``.
+        history: shape ``(n_records, n_states, n_actions)``.
+        log, trace_log: zero-row arrays (bulk runs record nothing; walk-throughs call
+            ``control_episode`` with real logs).
+        the rest: as in ``control_episode``.
+
+    Returns:
+        The first episode in which a TD error became inf or NaN, or -1. (A value can
+        only become inf through an inf TD error, so checking delta at every step is
+        enough.)
+    """
+    n_actions = Q.shape[1]
+    for episode in range(first, last):
+        start = starts[0] if starts.shape[0] == 1 else exploring_start(starts, rng)
+        first_action = uniform_index(n_actions, rng) if random_first_action else -1
+        total, length, finite = control_episode(
+            algorithm,
+            outcome_prob,
+            outcome_next,
+            outcome_reward,
+            outcome_terminated,
+            start,
+            first_action,
+            behaviour,
+            use_behaviour,
+            alpha,
+            gamma,
+            lam,
+            epsilon,
+            kind,
+            max_steps,
+            rng,
+            Q,
+            trace,
+            log,
+            trace_log,
+        )
+        returns[episode] = total
+        lengths[episode] = length
+        if not finite:
+            return episode
+        if record_every > 0 and (episode + 1) % record_every == 0:
+            record = (episode + 1) // record_every
+            for s in range(Q.shape[0]):
+                for a in range(n_actions):
+                    history[record, s, a] = Q[s, a]
+    return -1

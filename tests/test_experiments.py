@@ -1,0 +1,240 @@
+from unittest import mock
+
+import numpy as np
+import pytest
+
+from tdlib import dp, experiments
+from tdlib.experiments import (
+    ALGORITHMS,
+    PREDICTION_ALGORITHMS,
+    DivergenceError,
+    episodes_to_policy,
+    mean_band,
+    rms_error,
+    run,
+)
+from tdlib.policies import optimal_policy
+from tdlib.worlds import GridWorld, cleaning_robot
+
+
+@pytest.fixture(scope="module")
+def env():
+    return cleaning_robot()
+
+
+def arguments(env, algorithm, **extra):
+    kw = {"alpha": 0.1, "gamma": 0.9, "exploring_starts": True}
+    if algorithm in PREDICTION_ALGORITHMS:
+        kw["policy"] = optimal_policy(env)
+    else:
+        kw["epsilon"] = 0.1
+    if "lambda" in algorithm:
+        kw["lam"] = 0.7
+    return {**kw, **extra}
+
+
+def assert_same(a, b):
+    for name in ("values", "returns", "lengths", "history"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    assert a.steps == b.steps
+
+
+@pytest.mark.parametrize("algorithm", ALGORITHMS)
+def test_compiled_and_uncompiled_agree_bit_for_bit(env, algorithm):
+    kw = arguments(env, algorithm, episodes=120, runs=2, seed=7, record_every=40)
+    compiled = run(algorithm, env, **kw)
+    plain = run(algorithm, env, compiled=False, **kw)
+    assert_same(compiled, plain)
+    assert compiled.values.shape[0] == 2 and compiled.history.shape[:2] == (2, 4)
+    assert not np.array_equal(compiled.values[0], compiled.values[1])
+
+
+@pytest.mark.parametrize("trace", ["replacing", "dutch"])
+@pytest.mark.parametrize("algorithm", ["td_lambda", "sarsa_lambda", "watkins_q_lambda"])
+def test_trace_kinds_agree_bit_for_bit(env, algorithm, trace):
+    kw = arguments(env, algorithm, episodes=60, runs=1, seed=3, trace=trace)
+    assert_same(run(algorithm, env, **kw), run(algorithm, env, compiled=False, **kw))
+
+
+def test_run_i_does_not_depend_on_the_number_of_runs(env):
+    kw = arguments(env, "q_learning", episodes=200, seed=11)
+    three = run("q_learning", env, runs=3, **kw)
+    one = run("q_learning", env, runs=1, **kw)
+    np.testing.assert_array_equal(three.values[0], one.values[0])
+    np.testing.assert_array_equal(three.returns[0], one.returns[0])
+    again = run("q_learning", env, runs=3, **kw)
+    assert_same(three, again)
+    other = run("q_learning", env, runs=1, **{**kw, "seed": 12})
+    assert not np.array_equal(other.values[0], one.values[0])
+
+
+def test_result_shapes_and_bookkeeping(env):
+    result = run("sarsa", env, **arguments(env, "sarsa", episodes=50, runs=3, record_every=10))
+    assert result.values.shape == (3, 12, 4)
+    assert result.returns.shape == result.lengths.shape == (3, 50)
+    assert result.steps == result.lengths.sum() > 0
+    assert result.history.shape == (3, 6, 12, 4)
+    np.testing.assert_array_equal(result.record_episodes, [0, 10, 20, 30, 40, 50])
+    assert not result.history[:, 0].any()  # the initial values
+    np.testing.assert_array_equal(result.history[:, -1], result.values)
+    assert result.params["alpha"] == 0.1 and result.params["epsilon"] == 0.1
+    assert not result.interrupted and (result.completed == 50).all()
+    # Returns are the summed rewards: -0.04 per ordinary step, +1 or -1 at the end.
+    finals = result.returns - (-0.04) * (result.lengths - 1)
+    np.testing.assert_allclose(np.abs(finals), 1.0, atol=1e-5)
+
+
+def test_td_lambda_with_lam_0_is_td0(env):
+    kw = arguments(env, "td0", episodes=300, runs=2, record_every=50)
+    assert_same(run("td0", env, **kw), run("td_lambda", env, lam=0.0, **kw))
+
+
+def test_expected_sarsa_with_epsilon_0_is_q_learning(env):
+    kw = arguments(env, "q_learning", episodes=300, runs=2, epsilon=0.0)
+    np.testing.assert_allclose(
+        run("expected_sarsa", env, **kw).values, run("q_learning", env, **kw).values, atol=1e-12
+    )
+
+
+def test_q_learning_converges_to_q_star_on_a_deterministic_world():
+    world = GridWorld(["S.", ".+"], step_reward=-0.1, slip=0.0)
+    gamma = 0.9
+    q_star = dp.action_values(world, dp.value_iteration(world, gamma, convention="td"), gamma)
+    result = run(
+        "q_learning",
+        world,
+        episodes=3000,
+        alpha=0.5,
+        gamma=gamma,
+        epsilon=0.5,
+        exploring_starts=True,
+    )
+    live = world.nonterminal
+    np.testing.assert_allclose(result.values[0][live], q_star[live], atol=1e-6)
+
+
+def test_td0_approaches_the_exact_policy_value(env):
+    pi = optimal_policy(env)
+    result = run(
+        "td0",
+        env,
+        episodes=20_000,
+        runs=4,
+        alpha=0.01,
+        gamma=0.999,
+        policy=pi,
+        exploring_starts=True,
+    )
+    exact = dp.policy_evaluation(env, pi, 0.999, convention="td")
+    error = np.abs(result.values.mean(axis=0) - exact)[env.nonterminal]
+    assert error.max() < 0.05
+    assert (result.values[:, env.terminal] == 0).all()
+
+
+def test_divergence_is_reported(env):
+    # Accumulating traces with alpha = 1 and lambda = 1 overshoot on long episodes.
+    always_left = np.full(12, 3)
+    with pytest.raises(
+        DivergenceError, match=r"td_lambda diverged in run 0, episode \d+.*alpha=1.0, gamma=1.0"
+    ):
+        run("td_lambda", env, episodes=50, alpha=1.0, gamma=1.0, lam=1.0, policy=always_left)
+
+
+def test_interrupt_returns_what_was_finished(env):
+    real_wait = experiments.wait_for
+    calls = []
+
+    def interrupt_once(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 1:
+            raise KeyboardInterrupt
+        return real_wait(*args, **kwargs)
+
+    with (
+        mock.patch.object(experiments, "wait_for", interrupt_once),
+        pytest.warns(UserWarning, match="interrupted"),
+    ):
+        result = run(
+            "q_learning", env, **arguments(env, "q_learning", episodes=200_000, runs=8, workers=1)
+        )
+    assert result.interrupted
+    assert result.completed.sum() < 8 * 200_000
+    done = result.completed
+    for i in range(8):
+        assert (
+            np.isnan(result.returns[i, done[i] :]).all()
+            and not np.isnan(result.returns[i, : done[i]]).any()
+        )
+
+
+def test_episodes_to_policy_and_whether_it_stays():
+    world = GridWorld(["S.+"], slip=0.0)
+    target = np.array([1, 1, 0])
+    good = np.array([[0.0, 1.0, 0, 0], [0, 1, 0, 0], [0, 0, 0, 0]])
+    bad = good[:, ::-1].copy()
+    history = np.array([[bad, bad, good, bad, good, good], [bad] * 6])
+    episodes, stay = episodes_to_policy(
+        history, target, nonterminal=world.nonterminal, record_every=10
+    )
+    np.testing.assert_array_equal(episodes, [20, np.nan])
+    np.testing.assert_array_equal(stay, [2 / 3, np.nan])
+    tie = np.zeros((1, 1, 3, 4))
+    assert np.isnan(
+        episodes_to_policy(tie, target, nonterminal=world.nonterminal, record_every=1)[0][0]
+    )
+
+
+def test_q_learning_finds_the_optimal_policy(env):
+    result = run(
+        "q_learning",
+        env,
+        episodes=20_000,
+        runs=3,
+        alpha=0.1,
+        gamma=0.999,
+        epsilon=0.2,
+        exploring_starts=True,
+        record_every=500,
+    )
+    episodes, stay = episodes_to_policy(result, optimal_policy(env))
+    assert np.isfinite(episodes).all() and (episodes <= 20_000).all()
+
+
+def test_rms_error_and_mean_band():
+    history = np.array([[[1.0, 3.0], [2.0, 2.0]], [[3.0, 1.0], [2.0, 2.0]]])
+    np.testing.assert_allclose(rms_error(history, np.array([2.0, 2.0])), [[1.0, 0.0], [1.0, 0.0]])
+    np.testing.assert_allclose(
+        rms_error(history, np.array([2.0, 0.0]), mask=np.array([True, False])), [[1, 0], [1, 0]]
+    )
+    mean, low, high = mean_band(np.array([[1.0, 10.0], [3.0, 10.0], [2.0, np.nan]]))
+    np.testing.assert_allclose(mean, [2.0, 10.0])
+    np.testing.assert_allclose(high - mean, [1.96 * 1.0 / np.sqrt(3), 0.0])
+    np.testing.assert_allclose(mean - low, high - mean)
+    with pytest.raises(ValueError, match="level must be one of"):
+        mean_band(np.ones(3), level=0.5)
+
+
+@pytest.mark.parametrize(
+    ("algorithm", "kwargs", "message"),
+    [
+        ("td3", {}, "algorithm must be one of .*'td0'.*'watkins_q_lambda'"),
+        ("td_lambda", {"lam": 1.5}, r"lam must be in \[0, 1\], got 1.5"),
+        ("td_lambda", {"lam": None}, "lam is required"),
+        ("sarsa_lambda", {"lam": None}, "lam is required"),
+        ("sarsa", {"lam": 0.5}, "lam is used only by the lambda algorithms"),
+        ("sarsa", {"epsilon": 1.2}, r"epsilon must be in \[0, 1\], got 1.2"),
+        ("td0", {"policy": np.zeros(5, dtype=int)}, r"policy must have shape \(12,\)"),
+        ("td0", {"policy": None}, "pass policy="),
+        ("q_learning", {"policy": np.zeros(12, dtype=int)}, "behaviour="),
+        ("q_learning", {"behaviour": np.zeros((12, 4))}, r"behaviour must be an action per state"),
+        ("sarsa", {"episodes": 0}, "episodes must be an integer >= 1, got 0"),
+        ("sarsa", {"runs": 0}, "runs must be an integer >= 1"),
+        ("sarsa", {"alpha": 1.5}, r"alpha must be in \(0, 1\]"),
+        ("sarsa", {"trace": "dutch"}, "trace is used only by the lambda algorithms"),
+        ("sarsa_lambda", {"lam": 0.5, "trace": "dutchy"}, "trace must be one of"),
+    ],
+)
+def test_bad_arguments_raise(env, algorithm, kwargs, message):
+    kw = {**arguments(env, "td0" if algorithm == "td3" else algorithm), "episodes": 1, **kwargs}
+    with pytest.raises(ValueError, match=message):
+        run(algorithm, env, **kw)

@@ -1,0 +1,71 @@
+import numpy as np
+import pytest
+
+from tdlib.policies import (
+    adversarial_policy,
+    check_epsilon,
+    epsilon_greedy_action,
+    epsilon_greedy_probability,
+    epsilon_soft_action,
+    exploratory_policy,
+    greedy_action,
+    optimal_policy,
+    policy_from_arrows,
+)
+from tdlib.worlds import cleaning_robot, uniform_index
+
+
+def frequencies(draw, n=20_000, size=4):
+    rng = np.random.default_rng(0)
+    return np.bincount([draw(rng) for _ in range(n)], minlength=size) / n
+
+
+def test_greedy_breaks_ties_at_random_and_draws_only_for_ties():
+    Q = np.array([[1.0, 3.0, 3.0, 0.0], [0.0, 0.0, 2.0, 0.0]])
+    f = frequencies(lambda rng: greedy_action(Q, 0, rng))
+    assert f[0] == f[3] == 0 and abs(f[1] - 0.5) < 0.02
+    rng = np.random.default_rng(1)
+    assert greedy_action(Q, 1, rng) == 2
+    assert rng.random() == np.random.default_rng(1).random()  # no draw was used
+
+
+def test_epsilon_greedy_explores_every_action():
+    Q = np.zeros((1, 4))
+    Q[0, 1] = 1.0
+    f = frequencies(lambda rng: epsilon_greedy_action(Q, 0, 0.4, rng))
+    np.testing.assert_allclose(f, [0.1, 0.7, 0.1, 0.1], atol=0.015)
+    assert [epsilon_greedy_probability(Q, 0, a, 0.4) for a in range(4)] == pytest.approx(
+        [0.1, 0.7, 0.1, 0.1]
+    )
+
+
+def test_epsilon_greedy_probabilities_share_ties_and_sum_to_one():
+    Q = np.array([[1.0, 3.0, 3.0, 0.0]])
+    probs = [epsilon_greedy_probability(Q, 0, a, 0.2) for a in range(4)]
+    assert probs == pytest.approx([0.05, 0.45, 0.45, 0.05])
+    assert sum(probs) == pytest.approx(1.0)
+
+
+def test_epsilon_soft_follows_mu_and_explores():
+    f = frequencies(lambda rng: epsilon_soft_action(3, 4, 0.2, rng))
+    np.testing.assert_allclose(f, [0.05, 0.05, 0.05, 0.85], atol=0.015)
+    assert frequencies(lambda rng: epsilon_soft_action(2, 4, 0.0, rng))[2] == 1.0
+
+
+def test_uniform_index_is_uniform():
+    np.testing.assert_allclose(frequencies(lambda rng: uniform_index(4, rng)), 0.25, atol=0.015)
+
+
+@pytest.mark.parametrize("epsilon", [-0.1, 1.5, float("nan")])
+def test_bad_epsilon_raises(epsilon):
+    with pytest.raises(ValueError, match=r"epsilon must be in \[0, 1\]"):
+        check_epsilon(epsilon)
+
+
+def test_the_posts_fixed_policies():
+    env = cleaning_robot()
+    assert env.format_policy(optimal_policy(env)) == "> > > *\n^ # ^ *\n^ < < <"
+    assert env.format_policy(exploratory_policy(env)) == "> > > *\n^ # ^ *\n^ > ^ <"
+    assert env.format_policy(adversarial_policy(env)) == "v < v *\nv # > *\n> > > ^"
+    with pytest.raises(ValueError, match="must be '#'"):
+        policy_from_arrows(env, ["> > > *", "^ ^ ^ *", "^ < < <"])
