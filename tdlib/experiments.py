@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import tempfile
 import threading
 import time
 import warnings
@@ -92,8 +93,19 @@ def _cache_dir() -> str:
     source = hashlib.sha256()
     for path in sorted(Path(__file__).parent.glob("*.py")):
         source.update(path.read_bytes())
-    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
-    return str(base / "tdlib" / f"numba-{numba.__version__}-{source.hexdigest()[:16]}")
+    name = f"numba-{numba.__version__}-{source.hexdigest()[:16]}"
+    for base in (
+        Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")),
+        Path(tempfile.gettempdir()),
+    ):
+        folder = base / "tdlib" / name
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError:
+            continue
+        if os.access(folder, os.W_OK):
+            return str(folder)
+    return str(folder)
 
 
 def _compile(function):
