@@ -164,11 +164,11 @@ def heaviest_experiment(env, runs: int, episodes: int) -> tuple[float, int]:
 def widget_redraw_ms(repeats: int = 30) -> float:
     """Median in-kernel time of one Step click of the TD(0) step-through widget."""
     from tdlib.prediction import episode_from_cells
-    from tdlib.widgets import TD0StepThrough
+    from tdlib.widgets import PredictionStepThrough
 
     env = cleaning_robot()
     cells = [(1, 1), (1, 2), (1, 3), (1, 2), (1, 3), (2, 3), (3, 3), (4, 3)]
-    widget = TD0StepThrough(env, episode_from_cells(env, cells))
+    widget = PredictionStepThrough(env, episode_from_cells(env, cells))
     times = []
     for _ in range(repeats):
         widget.reset_button.click()

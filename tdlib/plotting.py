@@ -16,6 +16,8 @@ from matplotlib.axes import Axes
 from matplotlib.colors import LinearSegmentedColormap, TwoSlopeNorm
 from matplotlib.patches import Rectangle
 
+from tdlib.experiments import mean_band
+
 OBSTACLE_COLOUR = "#4d4d4d"
 HIGHLIGHT_COLOUR = "red"
 PATH_OFFSET = 0.25  # the path runs below the printed values, not through them
@@ -191,3 +193,21 @@ def plot_policy(
             )
     ax.set_title(title if title is not None else f"policy in the {env.name} world")
     return ax
+
+
+def plot_mean_band(
+    ax: Axes,
+    x: np.ndarray,
+    samples: np.ndarray,
+    *,
+    label: str,
+    color: str | None = None,
+    level: float = 0.95,
+) -> None:
+    """The mean over runs of ``samples`` (shape ``(runs, len(x))``) as a line, with its
+    confidence band (``tdlib.experiments.mean_band``); the legend label gets the number of
+    runs."""
+    samples = np.asarray(samples, dtype=float)
+    mean, low, high = mean_band(samples, level=level)
+    (line,) = ax.plot(x, mean, label=f"{label} ({samples.shape[0]} runs)", color=color)
+    ax.fill_between(x, low, high, color=line.get_color(), alpha=0.25, linewidth=0)

@@ -116,6 +116,20 @@ def epsilon_greedy_probability(Q: np.ndarray, state: int, action: int, epsilon: 
     return epsilon / n_actions + greedy_share
 
 
+def random_policy(env, actions: tuple[int, ...] | None = None) -> np.ndarray:
+    """The uniform random policy over ``actions`` (default: all), as action probabilities
+    of shape ``(n_states, n_actions)``; ``random_policy(walk, (LEFT, RIGHT))`` is the random
+    walk's policy."""
+    actions = tuple(range(env.n_actions)) if actions is None else tuple(actions)
+    if not actions or any(a not in range(env.n_actions) for a in actions):
+        raise ValueError(
+            f"actions must be a non-empty subset of 0..{env.n_actions - 1}, got {actions!r}"
+        )
+    probs = np.zeros((env.n_states, env.n_actions))
+    probs[:, list(actions)] = 1.0 / len(actions)
+    return probs
+
+
 def check_epsilon(epsilon: float) -> float:
     """The exploration rate: ``epsilon`` in [0, 1]."""
     return check_in_range("epsilon", epsilon, 0.0, 1.0)

@@ -59,6 +59,14 @@ class Episode:
     def __len__(self) -> int:
         return len(self.rewards)
 
+    def first(self, k: int) -> Episode:
+        """The episode cut after its first ``k`` transitions (terminated only if the cut
+        keeps the terminal)."""
+        actions = None if self.actions is None else self.actions[:k]
+        return Episode(
+            self.states[: k + 1], self.rewards[:k], actions, self.terminated and k >= len(self)
+        )
+
 
 @register_jitable
 def sample_into(

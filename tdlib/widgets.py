@@ -18,6 +18,14 @@ from matplotlib.figure import Figure
 from tdlib.plotting import GridView
 from tdlib.prediction import Episode, learn_episode
 from tdlib.rules import Update
+from tdlib.validation import check_alpha, check_gamma
+
+
+def render(figure: Figure, image: widgets.Image) -> None:
+    """Draw ``figure`` as PNG into ``image`` (no output area involved, so nothing is printed)."""
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png")
+    image.value = buffer.getvalue()
 
 
 def format_number(x: float) -> str:
@@ -51,52 +59,53 @@ def td0_arithmetic(env, update: Update, alpha: float, gamma: float, next_value: 
     )
 
 
+def td_lambda_arithmetic(
+    env,
+    update: Update,
+    alpha: float,
+    gamma: float,
+    next_value: float,
+    before: np.ndarray,
+    after: np.ndarray,
+) -> list[str]:
+    """One TD(lambda) step written out: the TD error, then each state's share of it.
+
+    ``delta = -0.04 + 0.9 * 0.0 - 0.0 = -0.04`` and, for every state with a trace,
+    ``U(1,1) <- 0.0 + 0.1 * (-0.04) * 0.5 = -0.002``.
+
+    Args:
+        update: the record (with ``update.trace``, the traces after the step).
+        next_value: ``U(s')`` before the step (0 after a terminal).
+        before, after: U before and after the step, shape ``(n_states,)``.
+    """
+    bootstrap = 0.0 if update.terminated else next_value
+    lines = [
+        f"delta = {format_number(update.reward)} + {format_number(gamma)} * {_term(bootstrap)} "
+        f"- {_term(update.old_value)} = {format_number(update.delta)}"
+    ]
+    for s in np.flatnonzero(update.trace):
+        x, y = env.to_cell(s)
+        lines.append(
+            f"U({x},{y}) <- {format_number(before[s])} + {format_number(alpha)} * "
+            f"{_term(update.delta)} * {format_number(update.trace[s])} = {format_number(after[s])}"
+        )
+    return lines
+
+
 def _cell_name(env, state: int) -> str:
     x, y = env.to_cell(state)
     return f"({x},{y})"
 
 
-class TD0StepThrough(widgets.VBox):
-    """Step through the TD(0) updates of one episode on the grid.
+class StepThrough(widgets.VBox):
+    """The controls every step-through shares: Step, Back, Reset, Play with a speed
+    slider, and a slider over the position k = 0 .. T (k = 0 is before the first update).
 
-    Step, Back and Reset move between updates ``k = 0 .. T`` (k = 0 is before the first
-    update); Play runs through them at the chosen speed; the slider jumps to any k. Each
-    position shows the utilities after update k with the updated cell framed in red, the
-    trajectory so far, the states TD(0) has already left behind greyed out, and the
-    update's arithmetic with its numbers. Changing alpha or gamma replays the episode
-    with the new values.
-
-    Args:
-        env: the world.
-        episode: the trajectory (``tdlib.prediction.episode_from_cells`` or ``sample_episode``).
-        alpha: initial step size in (0, 1].
-        gamma: initial discount in [0, 1].
-        U0: utilities before the episode, shape ``(n_states,)``; default zeros.
-        decimals: digits printed in each cell.
-
-    Attributes:
-        step_button, back_button, reset_button, play, speed, k_slider, alpha_slider,
-        gamma_slider: the controls.
-        image: the grid picture (PNG bytes in ``image.value``).
-        arithmetic: HTML with the current update written out.
-        status: HTML with the transition and the trajectory so far.
-        updates: the current ``Update`` records, ``values``: U after each k,
-            shape ``(T + 1, n_states)``.
+    Subclasses build ``self.updates`` (and whatever else they show) in ``_replay`` and
+    draw position ``self.k`` in ``_show``.
     """
 
-    def __init__(
-        self,
-        env,
-        episode: Episode,
-        *,
-        alpha: float = 0.1,
-        gamma: float = 0.9,
-        U0: np.ndarray | None = None,
-        decimals: int = 5,
-    ) -> None:
-        self.env, self.episode = env, episode
-        self.U0 = np.zeros(env.n_states) if U0 is None else np.array(U0, dtype=float)
-        T = len(episode)
+    def _build_controls(self, n_updates: int) -> widgets.VBox:
         self.step_button = widgets.Button(
             description="Step", icon="step-forward", tooltip="apply the next update"
         )
@@ -106,47 +115,25 @@ class TD0StepThrough(widgets.VBox):
         self.reset_button = widgets.Button(
             description="Reset", icon="undo", tooltip="back to k = 0"
         )
-        self.k_slider = widgets.IntSlider(value=0, min=0, max=T, description="update k")
-        self.play = widgets.Play(value=0, min=0, max=T, interval=800, description="Play")
+        self.k_slider = widgets.IntSlider(value=0, min=0, max=n_updates, description="update k")
+        self.play = widgets.Play(value=0, min=0, max=n_updates, interval=800, description="Play")
         self.speed = widgets.IntSlider(
             value=800, min=100, max=2000, step=100, description="ms / step"
         )
-        self.alpha_slider = widgets.FloatSlider(
-            value=alpha, min=0.01, max=1.0, step=0.01, description="alpha"
-        )
-        self.gamma_slider = widgets.FloatSlider(
-            value=gamma, min=0.0, max=1.0, step=0.01, description="gamma"
-        )
-        self.image = widgets.Image(format="png")
-        self.arithmetic = widgets.HTML()
-        self.status = widgets.HTML()
         widgets.link((self.play, "value"), (self.k_slider, "value"))
         widgets.link((self.speed, "value"), (self.play, "interval"))
-        self.step_button.on_click(lambda _: self._go(self.k_slider.value + 1))
-        self.back_button.on_click(lambda _: self._go(self.k_slider.value - 1))
+        self.step_button.on_click(lambda _: self._go(self.k + 1))
+        self.back_button.on_click(lambda _: self._go(self.k - 1))
         self.reset_button.on_click(self._reset)
         self.k_slider.observe(lambda change: self._show(), names="value")
-        for slider in (self.alpha_slider, self.gamma_slider):
-            slider.observe(lambda change: self._replay(), names="value")
-
-        self.figure = Figure(figsize=(1.6 * env.n_cols + 0.8, 1.4 * env.n_rows + 0.6), dpi=80)
-        self.view = GridView(env, self.figure.add_subplot(), decimals=decimals)
-        self._title = self.view.ax.set_title("")
-        self.figure.subplots_adjust(left=0.08, right=0.98, bottom=0.1, top=0.9)
-
-        super().__init__(
+        return widgets.VBox(
             [
                 widgets.HBox(
                     [self.reset_button, self.back_button, self.step_button, self.play, self.speed]
                 ),
                 self.k_slider,
-                widgets.HBox([self.alpha_slider, self.gamma_slider]),
-                self.arithmetic,
-                self.image,
-                self.status,
             ]
         )
-        self._replay()
 
     @property
     def k(self) -> int:
@@ -161,16 +148,118 @@ class TD0StepThrough(widgets.VBox):
         self._go(0)
 
     def _replay(self) -> None:
-        """Recompute the records with the sliders' alpha and gamma, then redraw."""
+        raise NotImplementedError
+
+    def _show(self) -> None:
+        raise NotImplementedError
+
+
+class PredictionStepThrough(StepThrough):
+    """Step through the TD(0) or TD(lambda) updates of one episode on the grid.
+
+    Each position k shows the utilities after update k with the updated cell framed in
+    red, the trajectory so far, the states already left behind greyed out (TD(0) ignores
+    them) and the update written out with its numbers. For TD(lambda) a second grid
+    shows every state's eligibility trace, and the arithmetic lists each state's share
+    of the TD error. Changing alpha, gamma or lambda replays the episode.
+
+    Args:
+        env: the world.
+        episode: the trajectory (``tdlib.prediction.episode_from_cells`` or ``sample_episode``).
+        algorithm: ``"td0"`` or ``"td_lambda"``.
+        alpha: initial step size in (0, 1].
+        gamma: initial discount in [0, 1].
+        lam: initial trace decay in [0, 1] (``"td_lambda"``).
+        trace: ``"accumulating"``, ``"replacing"`` or ``"dutch"`` (``"td_lambda"``).
+        U0: utilities before the episode, shape ``(n_states,)``; default zeros.
+        decimals: digits printed in each cell.
+
+    Attributes:
+        step_button, back_button, reset_button, play, speed, k_slider, alpha_slider,
+        gamma_slider, lam_slider (TD(lambda) only): the controls.
+        image: the grid picture (PNG bytes in ``image.value``).
+        arithmetic: HTML with the current update written out.
+        status: HTML with the trajectory so far and the updates made.
+        updates: the ``Update`` records; ``values``: U after each k, shape ``(T + 1, n_states)``.
+    """
+
+    def __init__(
+        self,
+        env,
+        episode: Episode,
+        *,
+        algorithm: str = "td0",
+        alpha: float = 0.1,
+        gamma: float = 0.9,
+        lam: float | None = None,
+        trace: str = "accumulating",
+        U0: np.ndarray | None = None,
+        decimals: int = 5,
+    ) -> None:
+        if algorithm not in ("td0", "td_lambda"):
+            raise ValueError(f"algorithm must be 'td0' or 'td_lambda', got {algorithm!r}")
+        self.env, self.episode, self.algorithm, self.trace_kind = env, episode, algorithm, trace
+        self.U0 = np.zeros(env.n_states) if U0 is None else np.array(U0, dtype=float)
+        controls = self._build_controls(len(episode))
+        self.alpha_slider = widgets.FloatSlider(
+            value=check_alpha(alpha), min=0.01, max=1.0, step=0.01, description="alpha"
+        )
+        self.gamma_slider = widgets.FloatSlider(
+            value=check_gamma(gamma), min=0.0, max=1.0, step=0.01, description="gamma"
+        )
+        sliders = [self.alpha_slider, self.gamma_slider]
+        traced = algorithm == "td_lambda"
+        if traced:
+            self.lam_slider = widgets.FloatSlider(
+                value=0.5 if lam is None else lam, min=0.0, max=1.0, step=0.05, description="lambda"
+            )
+            sliders.append(self.lam_slider)
+        for slider in sliders:
+            slider.observe(lambda change: self._replay(), names="value")
+        self.image = widgets.Image(format="png")
+        self.arithmetic = widgets.HTML()
+        self.status = widgets.HTML()
+        width = 1.6 * env.n_cols + 0.8
+        self.figure = Figure(figsize=(width * (2 if traced else 1), 1.4 * env.n_rows + 0.6), dpi=80)
+        axes = self.figure.subplots(1, 2 if traced else 1, squeeze=False)[0]
+        self.view = GridView(env, axes[0], decimals=decimals)
+        self._title = axes[0].set_title("")
+        if traced:
+            self.trace_view = GridView(env, axes[1], decimals=3)
+            axes[1].set_title("eligibility traces e(s)")
+        self.figure.subplots_adjust(
+            left=0.08 / len(axes), right=0.98, bottom=0.1, top=0.9, wspace=0.25
+        )
+        super().__init__(
+            [controls, widgets.HBox(sliders), self.arithmetic, self.image, self.status]
+        )
+        self._replay()
+
+    def _replay(self) -> None:
+        """Recompute the records with the sliders' values through ``learn_episode``, then redraw."""
         self.alpha, self.gamma = self.alpha_slider.value, self.gamma_slider.value
-        _, self.updates = learn_episode(self.U0, self.episode, alpha=self.alpha, gamma=self.gamma)
-        values = [self.U0.copy()]
-        for update in self.updates:
-            U = values[-1].copy()
-            U[update.state] = update.new_value
-            values.append(U)
-        self.values = np.array(values)
+        extra = {}
+        if self.algorithm == "td_lambda":
+            extra = {"lam": self.lam_slider.value, "trace": self.trace_kind}
+
+        def learn(episode: Episode) -> tuple[np.ndarray, list[Update]]:
+            return learn_episode(
+                self.U0,
+                episode,
+                alpha=self.alpha,
+                gamma=self.gamma,
+                algorithm=self.algorithm,
+                **extra,
+            )
+
+        _, self.updates = learn(self.episode)
+        # U after each k from the same loop run on the first k transitions (T is small).
+        self.values = np.array(
+            [learn(self.episode.first(k))[0] for k in range(len(self.episode) + 1)]
+        )
         self.view.limit = max(1e-9, float(np.abs(self.values).max()))
+        if self.algorithm == "td_lambda":
+            self.trace_view.limit = max(1.0, max(float(u.trace.max()) for u in self.updates))
         self._show()
 
     def _show(self) -> None:
@@ -183,6 +272,8 @@ class TD0StepThrough(widgets.VBox):
                 "<b>Press Step</b> to apply the first update, "
                 "U(s) &larr; U(s) + &alpha; (r + &gamma; U(s') &minus; U(s))."
             )
+            if self.algorithm == "td_lambda":
+                self.trace_view.update(np.zeros(env.n_states))
         else:
             update = self.updates[k - 1]
             left_behind = set(states[: k - 1].tolist()) - {update.state, update.next_state}
@@ -190,18 +281,29 @@ class TD0StepThrough(widgets.VBox):
                 self.values[k], highlight=update.state, shaded=left_behind, path=states[: k + 1]
             )
             self._title.set_text(f"k = {k} of {T}: U{_cell_name(env, update.state)} updated")
-            next_value = self.values[k - 1][update.next_state]
-            line = td0_arithmetic(env, update, self.alpha, self.gamma, next_value)
-            end = " (terminal: nothing to bootstrap)" if update.terminated else ""
-            self.arithmetic.value = (
+            self.arithmetic.value = self._arithmetic_html(update, k)
+        self.status.value = self._status_html(k)
+        render(self.figure, self.image)
+
+    def _arithmetic_html(self, update: Update, k: int) -> str:
+        next_value = self.values[k - 1][update.next_state]
+        end = " (terminal: nothing to bootstrap)" if update.terminated else ""
+        if self.algorithm == "td0":
+            line = td0_arithmetic(self.env, update, self.alpha, self.gamma, next_value)
+            return (
                 f"<code style='font-size:110%'>{html.escape(line)}</code><br>"
                 f"target = {format_number(update.target)}{end}, "
                 f"TD error &delta; = target &minus; U(s) = {format_number(update.delta)}"
             )
-        self.status.value = self._status_html(k)
-        buffer = io.BytesIO()
-        self.figure.savefig(buffer, format="png")
-        self.image.value = buffer.getvalue()
+        self.trace_view.update(update.trace, highlight=update.state)
+        lines = td_lambda_arithmetic(
+            self.env, update, self.alpha, self.gamma, next_value, self.values[k - 1], self.values[k]
+        )
+        return (
+            f"<code style='font-size:110%'>{html.escape(lines[0])}</code>{end}<br>"
+            "every state with a trace moves by &alpha; &delta; e(s):<br>"
+            + "<br>".join(f"<code>{html.escape(line)}</code>" for line in lines[1:])
+        )
 
     def _status_html(self, k: int) -> str:
         env, states = self.env, self.episode.states
@@ -217,3 +319,43 @@ class TD0StepThrough(widgets.VBox):
             "<table><tr><th>k</th><th>move</th><th>reward</th><th>new U(s)</th></tr>"
             f"{rows}</table>"
         )
+
+
+class LivePlot(widgets.VBox):
+    """Controls that redraw a figure: every change calls ``draw(figure, **values)``.
+
+    For knobs that re-run an experiment (an alpha slider over a learning curve) give the
+    sliders ``continuous_update=False`` so that dragging re-runs once, on release.
+
+    Args:
+        draw: ``draw(figure, **values)`` draws on a cleared ``matplotlib.figure.Figure``;
+            the keywords are the control names.
+        controls: name -> ipywidgets value widget (sliders, dropdowns, ...).
+        figsize: figure size in inches.
+
+    Attributes:
+        controls: the controls, by name.
+        figure: the figure; image: the picture (PNG bytes in ``image.value``).
+    """
+
+    def __init__(
+        self, draw, controls: dict[str, widgets.ValueWidget], *, figsize=(7.0, 4.0)
+    ) -> None:
+        self.draw, self.controls = draw, dict(controls)
+        self.figure = Figure(figsize=figsize, dpi=80)
+        self.image = widgets.Image(format="png")
+        for control in self.controls.values():
+            control.observe(lambda change: self.redraw(), names="value")
+        super().__init__([widgets.HBox(list(self.controls.values())), self.image])
+        self.redraw()
+
+    @property
+    def values(self) -> dict[str, object]:
+        """The controls' current values, by name."""
+        return {name: control.value for name, control in self.controls.items()}
+
+    def redraw(self) -> None:
+        """Clear the figure, call ``draw`` with the current values, show the result."""
+        self.figure.clear()
+        self.draw(self.figure, **self.values)
+        render(self.figure, self.image)

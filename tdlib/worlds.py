@@ -438,3 +438,31 @@ def cleaning_robot(*, step_reward: float = -0.04, slip: float = 0.2) -> GridWorl
     post's TD(lambda) section.
     """
     return GridWorld(CLEANING_ROBOT_MAP, step_reward=step_reward, slip=slip, name="cleaning robot")
+
+
+def random_walk(
+    n_states: int = 5, left_reward: float = 0.0, right_reward: float = 1.0
+) -> GridWorld:
+    """Sutton & Barto's random walk (2018, Example 6.2 with 5 states; Example 7.1 with 19).
+
+    A row of ``n_states`` non-terminal cells between two terminals; the walk starts in the
+    middle cell, and the policy that defines it moves LEFT or RIGHT with probability 1/2
+    (``tdlib.policies.random_policy(env, (LEFT, RIGHT))``). Entering the left end pays
+    ``left_reward``, the right end ``right_reward``, every other step 0; no slipping.
+    In the post's coordinates the walk lies on y = 1, its terminals at x = 1 and
+    x = n_states + 2.
+
+    With the defaults (5 states, 0 and +1, gamma = 1) the true values of A..E are
+    1/6 .. 5/6; with 19 states and -1 / +1 they rise linearly from -0.9 to 0.9.
+    """
+    if isinstance(n_states, bool) or not isinstance(n_states, (int, np.integer)) or n_states < 1:
+        raise ValueError(f"n_states must be an integer >= 1, got {n_states!r}")
+    middle = (n_states - 1) // 2
+    row = "-" + "." * middle + "S" + "." * (n_states - 1 - middle) + "+"
+    return GridWorld(
+        [row],
+        step_reward=0.0,
+        slip=0.0,
+        terminal_rewards={"-": left_reward, "+": right_reward},
+        name=f"{n_states}-state random walk",
+    )

@@ -69,3 +69,16 @@ def test_the_posts_fixed_policies():
     assert env.format_policy(adversarial_policy(env)) == "v < v *\nv # > *\n> > > ^"
     with pytest.raises(ValueError, match="must be '#'"):
         policy_from_arrows(env, ["> > > *", "^ ^ ^ *", "^ < < <"])
+
+
+def test_random_policy():
+    from tdlib.policies import random_policy
+    from tdlib.worlds import LEFT, RIGHT
+
+    env = cleaning_robot()
+    np.testing.assert_allclose(random_policy(env), 0.25)
+    probs = random_policy(env, (LEFT, RIGHT))
+    np.testing.assert_allclose(probs[:, [LEFT, RIGHT]], 0.5)
+    assert probs.sum() == pytest.approx(12)
+    with pytest.raises(ValueError, match="actions must be a non-empty subset"):
+        random_policy(env, (4,))

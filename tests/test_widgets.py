@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from tdlib.prediction import episode_from_cells
-from tdlib.widgets import TD0StepThrough, format_number
+from tdlib.widgets import LivePlot, PredictionStepThrough, format_number
 from tdlib.worlds import cleaning_robot
 
 POST_EPISODE = [(1, 1), (1, 2), (1, 3), (1, 2), (1, 3), (2, 3), (3, 3), (4, 3)]
@@ -13,7 +13,7 @@ POST_EPISODE = [(1, 1), (1, 2), (1, 3), (1, 2), (1, 3), (2, 3), (3, 3), (4, 3)]
 @pytest.fixture
 def widget():
     env = cleaning_robot()
-    return TD0StepThrough(env, episode_from_cells(env, POST_EPISODE), alpha=0.1, gamma=0.9)
+    return PredictionStepThrough(env, episode_from_cells(env, POST_EPISODE), alpha=0.1, gamma=0.9)
 
 
 def shown(widget):
@@ -86,3 +86,51 @@ def test_alpha_and_gamma_sliders_replay_the_episode(widget):
 )
 def test_format_number(x, text):
     assert format_number(x) == text
+
+
+def test_td_lambda_step_through_shows_every_states_share():
+    env = cleaning_robot(step_reward=0.0)
+    path = [(1, 1), (1, 2), (1, 3), (2, 3), (3, 3), (4, 3)]
+    widget = PredictionStepThrough(
+        env, episode_from_cells(env, path), algorithm="td_lambda", alpha=0.1, gamma=0.9, lam=0.5
+    )
+    for _ in range(5):
+        widget.step_button.click()
+    text = shown(widget)
+    assert "delta = 1.0 + 0.9 * 0.0 - 0.0 = 1.0" in text
+    # gamma * lambda = 0.45: (1,1) was visited four steps earlier.
+    assert "U(1,1) <- 0.0 + 0.1 * 1.0 * 0.04100625 = 0.004100625" in text
+    assert "U(3,3) <- 0.0 + 0.1 * 1.0 * 1.0 = 0.1" in text
+    np.testing.assert_allclose(widget.values[5][env.to_state((1, 2))], 0.1 * 0.45**3)
+    image = widget.image.value
+    widget.lam_slider.value = 0.0
+    assert "U(1,1)" not in shown(widget) and widget.image.value != image
+    assert np.count_nonzero(widget.values[5]) == 1
+
+
+def test_step_through_rejects_other_algorithms():
+    env = cleaning_robot()
+    with pytest.raises(ValueError, match="algorithm must be 'td0' or 'td_lambda'"):
+        PredictionStepThrough(env, episode_from_cells(env, POST_EPISODE), algorithm="mc")
+
+
+def test_live_plot_redraws_on_every_change():
+    import ipywidgets
+
+    calls = []
+
+    def draw(figure, scale, label):
+        calls.append((scale, label))
+        ax = figure.add_subplot()
+        ax.plot([0, 1], [0, scale])
+        ax.set_title(label)
+
+    scale = ipywidgets.FloatSlider(value=1.0, min=0, max=2)
+    label = ipywidgets.Dropdown(options=["a", "b"], value="a")
+    plot = LivePlot(draw, {"scale": scale, "label": label})
+    first = plot.image.value
+    scale.value = 2.0
+    label.value = "b"
+    assert calls == [(1.0, "a"), (2.0, "a"), (2.0, "b")]
+    assert plot.image.value != first and plot.image.value[:4] == b"\x89PNG"
+    assert len(plot.figure.axes) == 1  # cleared before each draw

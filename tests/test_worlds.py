@@ -174,3 +174,29 @@ def test_text_rendering(env):
     assert text.splitlines()[2].split() == ["y=1", "R", ".", ".", "."]
     assert "x=4" in text.splitlines()[3]
     assert "cleaning robot" in repr(env)
+
+
+def test_random_walk_table_and_true_values():
+    from tdlib import dp
+    from tdlib.policies import random_policy
+    from tdlib.worlds import random_walk
+
+    walk = random_walk()
+    assert walk.n_states == 7 and walk.nonterminal.sum() == 5
+    assert walk.to_cell(walk.start_state) == (4, 1)  # C, the middle
+    for s in walk.nonterminal_states:
+        for a, step in ((LEFT, -1), (RIGHT, 1)):
+            (outcome,) = walk.P[s][a]
+            assert outcome[:2] == (1.0, s + step)
+        assert walk.P[s][UP] == [(1.0, s, 0.0, False)]  # no slipping, no reward for bumping
+    assert walk.P[5][RIGHT] == [(1.0, 6, 1.0, True)] and walk.P[1][LEFT] == [(1.0, 0, 0.0, True)]
+    policy = random_policy(walk, (LEFT, RIGHT))
+    V = dp.policy_evaluation(walk, policy, 1.0, convention="td")
+    np.testing.assert_allclose(V[walk.nonterminal], np.arange(1, 6) / 6)
+    long_walk = random_walk(19, left_reward=-1.0, right_reward=1.0)
+    V = dp.policy_evaluation(
+        long_walk, random_policy(long_walk, (LEFT, RIGHT)), 1.0, convention="td"
+    )
+    np.testing.assert_allclose(V[long_walk.nonterminal], np.linspace(-0.9, 0.9, 19), atol=1e-12)
+    with pytest.raises(ValueError, match="n_states must be an integer >= 1"):
+        random_walk(0)
