@@ -550,7 +550,8 @@ def rms_error(
         history = np.asarray(result_or_history)
     mask = np.ones(history.shape[-1], dtype=bool) if mask is None else np.asarray(mask)
     error = history[..., mask] - np.asarray(true_values)[mask]
-    return np.sqrt((error**2).mean(axis=-1))
+    with np.errstate(over="ignore"):  # an estimate that has blown up has an infinite error
+        return np.sqrt((error**2).mean(axis=-1))
 
 
 def mean_band(

@@ -158,8 +158,8 @@ class PredictionStepThrough(StepThrough):
     """Step through the TD(0) or TD(lambda) updates of one episode on the grid.
 
     Each position k shows the utilities after update k with the updated cell framed in
-    red, the trajectory so far, the states already left behind greyed out (TD(0) ignores
-    them) and the update written out with its numbers. For TD(lambda) a second grid
+    red, the trajectory so far, for TD(0) the states already left behind greyed out (it
+    ignores them), and the update written out with its numbers. For TD(lambda) a second grid
     shows every state's eligibility trace, and the arithmetic lists each state's share
     of the TD error. Changing alpha, gamma or lambda replays the episode.
 
@@ -276,9 +276,11 @@ class PredictionStepThrough(StepThrough):
                 self.trace_view.update(np.zeros(env.n_states))
         else:
             update = self.updates[k - 1]
+            # TD(0) ignores the states already left behind; TD(lambda) does not: no shading.
             left_behind = set(states[: k - 1].tolist()) - {update.state, update.next_state}
+            shaded = left_behind if self.algorithm == "td0" else ()
             self.view.update(
-                self.values[k], highlight=update.state, shaded=left_behind, path=states[: k + 1]
+                self.values[k], highlight=update.state, shaded=shaded, path=states[: k + 1]
             )
             self._title.set_text(f"k = {k} of {T}: U{_cell_name(env, update.state)} updated")
             self.arithmetic.value = self._arithmetic_html(update, k)
