@@ -19,14 +19,17 @@ import math
 import numpy as np
 from numba.extending import register_jitable
 
-from tdlib.policies import epsilon_greedy_action, epsilon_soft_action
+from tdlib.policies import check_epsilon, epsilon_greedy_action, epsilon_soft_action
 from tdlib.rules import (
+    Update,
+    check_trace,
     expected_sarsa_update,
     q_learning_update,
     sarsa_lambda_update,
     sarsa_update,
     watkins_q_lambda_update,
 )
+from tdlib.validation import check_alpha, check_gamma, check_in_range, check_positive_int
 from tdlib.worlds import exploring_start, sample_transition, uniform_index
 
 SARSA, EXPECTED_SARSA, Q_LEARNING, SARSA_LAMBDA, WATKINS_Q_LAMBDA = range(5)
@@ -225,6 +228,7 @@ def control_episodes(
     gamma: float,
     lam: float,
     epsilon: float,
+    epsilon_halflife: float,
     kind: int,
     first: int,
     last: int,
@@ -244,6 +248,9 @@ def control_episodes(
     Args:
         starts: start states to draw from uniformly (one entry: a fixed start, no draw).
         random_first_action: draw a_0 uniformly (exploring starts) instead of behaving.
+        epsilon_halflife: 0 for a constant epsilon; else episode e explores with
+            ``epsilon / (1 + e / epsilon_halflife)``, a GLIE schedule (greedy in the limit,
+            with infinite exploration: the sum of the rates diverges).
         record_every: store Q in ``history[(e + 1) // record_every]`` after every
             ``record_every``-th episode e; 0 for never.
         Q, trace: shape ``(n_states, n_actions)``, carried across chunks, in place.
@@ -262,6 +269,7 @@ def control_episodes(
     for episode in range(first, last):
         start = starts[0] if starts.shape[0] == 1 else exploring_start(starts, rng)
         first_action = uniform_index(n_actions, rng) if random_first_action else -1
+        rate = epsilon if epsilon_halflife <= 0.0 else epsilon / (1.0 + episode / epsilon_halflife)
         total, length, finite = control_episode(
             algorithm,
             outcome_prob,
@@ -275,7 +283,7 @@ def control_episodes(
             alpha,
             gamma,
             lam,
-            epsilon,
+            rate,
             kind,
             max_steps,
             rng,
@@ -294,3 +302,117 @@ def control_episodes(
                 for a in range(n_actions):
                     history[record, s, a] = Q[s, a]
     return -1
+
+
+def check_control_algorithm(
+    algorithm: str, lam: float | None, trace: str
+) -> tuple[int, float, int]:
+    """Validate a control algorithm's name, lam and trace kind.
+
+    Returns:
+        ``(algorithm code, lam as float (0 when unused), trace kind code)``.
+    """
+    if algorithm not in ALGORITHMS:
+        raise ValueError(f"algorithm must be one of {list(ALGORITHMS)!r}, got {algorithm!r}")
+    kind = check_trace(trace)
+    if algorithm in LAMBDA_ALGORITHMS:
+        if lam is None:
+            raise ValueError(f"lam is required for {algorithm!r}: a number in [0, 1]")
+        return ALGORITHMS[algorithm], check_in_range("lam", lam, 0.0, 1.0), kind
+    if lam is not None:
+        raise ValueError(
+            f"lam is used only by the lambda algorithms, not by {algorithm!r}; leave it None"
+        )
+    return ALGORITHMS[algorithm], 0.0, kind
+
+
+def record_episode(
+    env,
+    Q: np.ndarray,
+    *,
+    algorithm: str,
+    alpha: float,
+    gamma: float,
+    rng: np.random.Generator,
+    epsilon: float = 0.0,
+    lam: float | None = None,
+    trace: str = "accumulating",
+    behaviour: np.ndarray | None = None,
+    exploring_starts: bool = False,
+    max_steps: int = 1000,
+) -> tuple[np.ndarray, list[Update]]:
+    """One control episode, recording every update (for walk-throughs and widgets).
+
+    The same ``control_episode`` the engine compiles, run uncompiled with a log.
+
+    Args:
+        env: a world.
+        Q: action values before the episode, shape ``(n_states, n_actions)`` (not modified).
+        algorithm: ``"sarsa"``, ``"expected_sarsa"``, ``"q_learning"``, ``"sarsa_lambda"``
+            or ``"watkins_q_lambda"``.
+        alpha, gamma, epsilon, lam, trace: as for ``tdlib.experiments.run``.
+        rng: the generator; the same generator state gives the same episode, so a
+            walk-through can replay its first k steps with ``max_steps=k``.
+        behaviour: a fixed behaviour policy mu (an action per state), else epsilon-greedy on Q.
+        exploring_starts: uniform first state and first action.
+        max_steps: cap on the episode's length.
+
+    Returns:
+        ``(Q_after, updates)``: one ``Update`` per step, with the tuple (s, a, r, s', a')
+        (``next_action`` is None after a terminal) and, for the lambda methods, the traces
+        after the step, shape ``(n_states, n_actions)``.
+    """
+    code, lam_value, kind = check_control_algorithm(algorithm, lam, trace)
+    alpha, gamma, epsilon = check_alpha(alpha), check_gamma(gamma), check_epsilon(epsilon)
+    max_steps = check_positive_int("max_steps", max_steps)
+    Q = np.array(Q, dtype=float)
+    if Q.shape != (env.n_states, env.n_actions):
+        raise ValueError(f"Q must have shape ({env.n_states}, {env.n_actions}), got {Q.shape}")
+    use_behaviour = behaviour is not None
+    mu = np.asarray(behaviour if use_behaviour else np.zeros(env.n_states), dtype=np.int64)
+    starts = env.nonterminal_states if exploring_starts else np.array([env.start_state])
+    start = starts[0] if starts.shape[0] == 1 else exploring_start(starts, rng)
+    first_action = uniform_index(env.n_actions, rng) if exploring_starts else -1
+    log = np.zeros((max_steps, LOG_FIELDS))
+    traced = algorithm in LAMBDA_ALGORITHMS
+    trace_log = np.zeros((max_steps if traced else 0, env.n_states, env.n_actions))
+    _, length, _ = control_episode(
+        code,
+        env.outcome_prob,
+        env.outcome_next,
+        env.outcome_reward,
+        env.outcome_terminated,
+        start,
+        first_action,
+        mu,
+        use_behaviour,
+        alpha,
+        gamma,
+        lam_value,
+        epsilon,
+        kind,
+        max_steps,
+        rng,
+        Q,
+        np.zeros_like(Q),
+        log,
+        trace_log,
+    )
+    updates = [
+        Update(
+            k=t + 1,
+            state=int(row[LOG_STATE]),
+            action=int(row[LOG_ACTION]),
+            reward=float(row[LOG_REWARD]),
+            next_state=int(row[LOG_NEXT]),
+            next_action=None if row[LOG_TERMINATED] else int(row[LOG_NEXT_ACTION]),
+            terminated=bool(row[LOG_TERMINATED]),
+            old_value=float(row[LOG_OLD]),
+            target=float(row[LOG_TARGET]),
+            delta=float(row[LOG_DELTA]),
+            new_value=float(row[LOG_NEW]),
+            trace=trace_log[t].copy() if traced else None,
+        )
+        for t, row in enumerate(log[:length])
+    ]
+    return Q, updates

@@ -33,11 +33,12 @@ def action_values(env, V: np.ndarray, gamma: float) -> np.ndarray:
         gamma: discount factor in [0, 1].
 
     Returns:
-        Q, shape ``(n_states, n_actions)``; rows of terminal and obstacle states are 0.
+        Q, shape ``(n_states, n_actions)``; rows of terminal and blocked (obstacle, cliff)
+        states are 0.
     """
     bootstrap = gamma * (1.0 - env.outcome_terminated) * V[env.outcome_next]
     Q = (env.outcome_prob * (env.outcome_reward + bootstrap)).sum(axis=2)
-    Q[env.terminal | env.obstacle] = 0.0
+    Q[~env.nonterminal] = 0.0
     return Q
 
 
@@ -60,14 +61,14 @@ def value_iteration(
         max_iterations: give up (``RuntimeError``) after this many sweeps.
 
     Returns:
-        Values, shape ``(n_states,)``; the obstacle's entry is 0.
+        Values, shape ``(n_states,)``; blocked cells (obstacle, cliff) are 0.
     """
     gamma = check_gamma(gamma)
     _check_convention(convention)
     V = np.zeros(env.n_states)
     for _ in range(max_iterations):
         new = action_values(env, V, gamma).max(axis=1)
-        new[env.terminal | env.obstacle] = 0.0
+        new[~env.nonterminal] = 0.0
         if np.max(np.abs(new - V)) < tol:
             return _in_convention(env, new, gamma, convention)
         V = new
@@ -142,7 +143,7 @@ def greedy_policy(env, U: np.ndarray, gamma: float, *, convention: str = "utilit
     Q = action_values(env, V, gamma)
     # Round so that floating-point noise does not decide between equal actions.
     policy = np.round(Q, 12).argmax(axis=1)
-    policy[env.terminal | env.obstacle] = 0
+    policy[~env.nonterminal] = 0
     return policy
 
 
@@ -197,7 +198,7 @@ def to_td_values(env, U: np.ndarray, gamma: float) -> np.ndarray:
     """
     gamma = check_in_range("gamma", gamma, 0.0, 1.0, low_open=True)
     V = (np.asarray(U, dtype=float) - env.cell_reward) / gamma
-    V[env.terminal | env.obstacle] = 0.0
+    V[~env.nonterminal] = 0.0
     return V
 
 
@@ -205,7 +206,7 @@ def _in_convention(env, V: np.ndarray, gamma: float, convention: str) -> np.ndar
     if convention == "td":
         return V
     U = env.cell_reward + gamma * V
-    U[env.obstacle] = 0.0
+    U[env.blocked] = 0.0
     return U
 
 

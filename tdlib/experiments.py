@@ -29,9 +29,10 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from tdlib import control, prediction
+from tdlib.control import check_control_algorithm
 from tdlib.dp import policy_probabilities
 from tdlib.policies import check_epsilon
-from tdlib.prediction import check_prediction_algorithm, check_trace
+from tdlib.prediction import check_prediction_algorithm
 from tdlib.validation import check_alpha, check_gamma, check_in_range, check_positive_int
 
 PREDICTION_ALGORITHMS = tuple(prediction.ALGORITHMS)
@@ -134,6 +135,7 @@ def run(
     gamma: float,
     lam: float | None = None,
     epsilon: float = 0.0,
+    epsilon_halflife: float | None = None,
     trace: str = "accumulating",
     policy: np.ndarray | None = None,
     behaviour: np.ndarray | None = None,
@@ -160,6 +162,9 @@ def run(
         gamma: discount in [0, 1].
         lam: trace decay in [0, 1]; required by the lambda algorithms, else None.
         epsilon: exploration rate in [0, 1] (control).
+        epsilon_halflife: None for a constant epsilon; else episode e explores with
+            ``epsilon / (1 + e / epsilon_halflife)`` (a GLIE schedule, Sutton & Barto
+            2018, section 5.4), halving after ``epsilon_halflife`` episodes.
         trace: ``"accumulating"``, ``"replacing"`` or ``"dutch"`` (lambda algorithms).
         policy: the policy to evaluate (prediction): an action per state ``(n_states,)`` or
             action probabilities ``(n_states, n_actions)``.
@@ -195,6 +200,7 @@ def run(
         gamma=gamma,
         lam=lam,
         epsilon=epsilon,
+        epsilon_halflife=epsilon_halflife,
         trace=trace,
         policy=policy,
         behaviour=behaviour,
@@ -263,6 +269,11 @@ def _prepare(algorithm: str, env, **kw) -> dict[str, Any]:
     )
     alpha, gamma = check_alpha(kw["alpha"]), check_gamma(kw["gamma"])
     epsilon = check_epsilon(kw["epsilon"])
+    halflife = kw["epsilon_halflife"]
+    if halflife is not None:
+        halflife = check_in_range(
+            "epsilon_halflife", halflife, 0.0, np.inf, low_open=True, high_open=True
+        )
     init = check_in_range("init", kw["init"], -1e9, 1e9)
     family = "prediction" if algorithm in PREDICTION_ALGORITHMS else "control"
     lam, trace = kw["lam"], kw["trace"]
@@ -273,18 +284,10 @@ def _prepare(algorithm: str, env, **kw) -> dict[str, Any]:
         if kw["behaviour"] is not None:
             raise ValueError(f"behaviour is for control algorithms, not {algorithm!r}; use policy=")
         probs = policy_probabilities(env, kw["policy"])
+        if halflife is not None:
+            raise ValueError(f"epsilon_halflife is for control algorithms, not {algorithm!r}")
     else:
-        code, kind = control.ALGORITHMS[algorithm], check_trace(trace)
-        if algorithm in control.LAMBDA_ALGORITHMS:
-            if lam is None:
-                raise ValueError(f"lam is required for {algorithm!r}: a number in [0, 1]")
-            lam_value = check_in_range("lam", lam, 0.0, 1.0)
-        elif lam is not None:
-            raise ValueError(
-                f"lam is used only by the lambda algorithms, not by {algorithm!r}; leave it None"
-            )
-        else:
-            lam_value = 0.0
+        code, lam_value, kind = check_control_algorithm(algorithm, lam, trace)
         if kw["policy"] is not None:
             raise ValueError(
                 f"{algorithm!r} learns its own policy; a fixed policy to follow is behaviour="
@@ -325,6 +328,7 @@ def _prepare(algorithm: str, env, **kw) -> dict[str, Any]:
         "gamma": gamma,
         "lam": lam,
         "epsilon": epsilon,
+        "epsilon_halflife": halflife,
         "trace": trace,
         "policy": kw["policy"],
         "behaviour": behaviour,
@@ -341,6 +345,7 @@ def _prepare(algorithm: str, env, **kw) -> dict[str, Any]:
         "alpha": alpha,
         "gamma": gamma,
         "epsilon": epsilon,
+        "epsilon_halflife": 0.0 if halflife is None else halflife,
         "episodes": episodes,
         "runs": runs,
         "max_steps": max_steps,
@@ -408,6 +413,7 @@ def _kernel_args(setup: dict[str, Any], i: int, first: int, last: int) -> tuple:
         setup["gamma"],
         setup["lam"],
         setup["epsilon"],
+        setup["epsilon_halflife"],
         setup["kind"],
         first,
         last,

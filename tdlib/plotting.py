@@ -19,6 +19,7 @@ from matplotlib.patches import Rectangle
 from tdlib.experiments import mean_band
 
 OBSTACLE_COLOUR = "#4d4d4d"
+CLIFF_COLOUR = "#7f2704"
 HIGHLIGHT_COLOUR = "red"
 PATH_OFFSET = 0.25  # the path runs below the printed values, not through them
 # Red for bad, white for zero, green for good.
@@ -61,8 +62,9 @@ class GridView:
         self.shades = {}
         for s in range(env.n_states):
             x, y = env.to_cell(s)
-            if env.obstacle[s]:
-                ax.text(x, y, "obstacle", ha="center", va="center", color="white", fontsize=8)
+            if env.blocked[s]:
+                label = "obstacle" if env.obstacle[s] else "cliff"
+                ax.text(x, y, label, ha="center", va="center", color="white", fontsize=8)
                 continue
             if env.terminal[s]:
                 reward = env.cell_reward[s]
@@ -100,10 +102,10 @@ class GridView:
         env = self.env
         U = np.asarray(U, dtype=float)
         grid = np.ma.masked_array(
-            U.reshape(env.n_rows, env.n_cols), env.obstacle.reshape(env.n_rows, env.n_cols)
+            U.reshape(env.n_rows, env.n_cols), env.blocked.reshape(env.n_rows, env.n_cols)
         )
         self.image.set_data(grid)
-        limit = self.limit or max(1e-9, float(np.abs(U[~env.obstacle]).max()))
+        limit = self.limit or max(1e-9, float(np.abs(U[~env.blocked]).max()))
         self.image.set_norm(TwoSlopeNorm(0.0, -limit, limit))
         for s, text in self.texts.items():
             text.set_text(f"{U[s]:.{self.decimals}f}")
@@ -134,7 +136,7 @@ def plot_values(
 ) -> Axes:
     """Heat map of ``U`` (shape ``(n_states,)``) with each cell's value printed.
 
-    The obstacle is dark grey, terminal cells carry a dashed frame and their reward,
+    The obstacle and cliff cells are dark, terminal cells carry a dashed frame and their reward,
     ``highlight`` (a state) gets the post's red frame, ``shaded`` states are greyed out
     (for example the states TD(0) has left behind) and ``path`` is drawn as a line.
     """
@@ -150,7 +152,7 @@ def plot_policy(
     env, policy: np.ndarray, ax: Axes | None = None, *, title: str | None = None
 ) -> Axes:
     """Arrows of a deterministic policy (an action per state, shape ``(n_states,)``);
-    terminals show their reward, the obstacle is dark grey."""
+    terminals show their reward, the obstacle is dark grey and cliff cells dark red."""
     policy = np.asarray(policy)
     if policy.shape != (env.n_states,):
         raise ValueError(f"policy must have shape ({env.n_states},), got {policy.shape}")
@@ -169,8 +171,9 @@ def plot_policy(
     ax.set_ylabel("y")
     for s in range(env.n_states):
         x, y = env.to_cell(s)
-        if env.obstacle[s]:
-            ax.add_patch(Rectangle((x - 0.5, y - 0.5), 1, 1, color=OBSTACLE_COLOUR))
+        if env.blocked[s]:
+            colour = OBSTACLE_COLOUR if env.obstacle[s] else CLIFF_COLOUR
+            ax.add_patch(Rectangle((x - 0.5, y - 0.5), 1, 1, color=colour))
         elif env.terminal[s]:
             reward = env.cell_reward[s]
             ax.add_patch(

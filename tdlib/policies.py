@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 from numba.extending import register_jitable
 
-from tdlib.validation import check_in_range
+from tdlib.validation import check_in_range, check_index
 from tdlib.worlds import ACTION_ARROWS, uniform_index
 
 
@@ -130,6 +130,51 @@ def random_policy(env, actions: tuple[int, ...] | None = None) -> np.ndarray:
     return probs
 
 
+def epsilon_greedy(Q: np.ndarray, state: int, epsilon: float, rng: np.random.Generator) -> int:
+    """Choose an action epsilon-greedily on ``Q`` (shape ``(n_states, n_actions)``); ties
+    for the best are broken at random. The learner-facing, validated form of
+    ``epsilon_greedy_action``, which the engine uses.
+
+    Raises:
+        ValueError: for epsilon outside [0, 1] or a state outside the table.
+    """
+    Q = np.asarray(Q, dtype=float)
+    state = check_index("state", state, Q.shape[0])
+    return int(epsilon_greedy_action(Q, state, check_epsilon(epsilon), rng))
+
+
+def epsilon_greedy_probabilities(Q: np.ndarray, state: int, epsilon: float) -> np.ndarray:
+    """pi(. | state) of the epsilon-greedy policy on ``Q``, shape ``(n_actions,)``:
+    ``epsilon / |A|`` each, plus ``1 - epsilon`` shared by the greedy actions."""
+    Q = np.asarray(Q, dtype=float)
+    state, epsilon = check_index("state", state, Q.shape[0]), check_epsilon(epsilon)
+    return np.array([epsilon_greedy_probability(Q, state, a, epsilon) for a in range(Q.shape[1])])
+
+
+def softmax_probabilities(Q: np.ndarray, state: int, temperature: float) -> np.ndarray:
+    """Softmax (Boltzmann) action probabilities, shape ``(n_actions,)``:
+    ``pi(a | s) = exp(Q(s, a) / T) / sum_b exp(Q(s, b) / T)`` (Sutton & Barto 2018,
+    section 2.8 and 13.1). High T: nearly uniform; T -> 0: greedy, ties shared.
+
+    Raises:
+        ValueError: for a temperature that is not > 0.
+    """
+    Q = np.asarray(Q, dtype=float)
+    state = check_index("state", state, Q.shape[0])
+    temperature = check_in_range(
+        "temperature", temperature, 0.0, np.inf, low_open=True, high_open=True
+    )
+    preferences = (Q[state] - Q[state].max()) / temperature  # shifted: no overflow
+    weights = np.exp(preferences)
+    return weights / weights.sum()
+
+
+def softmax_action(Q: np.ndarray, state: int, temperature: float, rng: np.random.Generator) -> int:
+    """Draw an action from ``softmax_probabilities``; one draw from ``rng``."""
+    probs = softmax_probabilities(Q, state, temperature)
+    return int(sample_action(probs[None, :], 0, rng))
+
+
 def check_epsilon(epsilon: float) -> float:
     """The exploration rate: ``epsilon`` in [0, 1]."""
     return check_in_range("epsilon", epsilon, 0.0, 1.0)
@@ -138,8 +183,8 @@ def check_epsilon(epsilon: float) -> float:
 def policy_from_arrows(env, rows: list[str]) -> np.ndarray:
     """A deterministic policy from arrow rows in the grid's layout, top row first.
 
-    ``"^ > v <"`` are the actions; ``*`` (terminal) and ``#`` (obstacle) must stand on
-    the world's terminal and obstacle cells. Spaces are ignored.
+    ``"^ > v <"`` are the actions; ``*`` (terminal), ``#`` (obstacle) and ``C`` (cliff)
+    must stand on the world's terminal, obstacle and cliff cells. Spaces are ignored.
 
     Returns:
         An action per state, shape ``(n_states,)``; 0 on terminals and the obstacle.
@@ -149,7 +194,9 @@ def policy_from_arrows(env, rows: list[str]) -> np.ndarray:
         raise ValueError(f"arrow map has {len(cells)} cells, the world has {env.n_states}")
     policy = np.zeros(env.n_states, dtype=np.int64)
     for s, c in enumerate(cells):
-        expected = "#" if env.obstacle[s] else "*" if env.terminal[s] else None
+        expected = (
+            "#" if env.obstacle[s] else "C" if env.cliff[s] else "*" if env.terminal[s] else None
+        )
         if expected is not None:
             if c != expected:
                 raise ValueError(f"cell {env.to_row_col(s)} must be {expected!r}, got {c!r}")

@@ -20,7 +20,7 @@ from numba.extending import register_jitable
 
 from tdlib.dp import policy_probabilities
 from tdlib.policies import sample_action
-from tdlib.rules import TRACE_KINDS, Update, mc_update, td0_update, td_lambda_update
+from tdlib.rules import Update, check_trace, mc_update, td0_update, td_lambda_update
 from tdlib.validation import (
     all_finite,
     check_alpha,
@@ -497,10 +497,3 @@ def check_prediction_algorithm(
             f"lam is used only by the lambda algorithms, not by {algorithm!r}; leave it None"
         )
     return ALGORITHMS[algorithm], 0.0, kind
-
-
-def check_trace(trace: str) -> int:
-    """The trace kind's code; ``ValueError`` for anything but the three names."""
-    if trace not in TRACE_KINDS:
-        raise ValueError(f"trace must be one of {sorted(TRACE_KINDS)!r}, got {trace!r}")
-    return TRACE_KINDS[trace]

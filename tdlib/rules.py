@@ -25,6 +25,13 @@ ACCUMULATING, REPLACING, DUTCH = 0, 1, 2
 TRACE_KINDS = {"accumulating": ACCUMULATING, "replacing": REPLACING, "dutch": DUTCH}
 
 
+def check_trace(trace: str) -> int:
+    """The trace kind's code; ``ValueError`` for anything but the three names."""
+    if trace not in TRACE_KINDS:
+        raise ValueError(f"trace must be one of {sorted(TRACE_KINDS)!r}, got {trace!r}")
+    return TRACE_KINDS[trace]
+
+
 @register_jitable
 def td0_update(
     U: np.ndarray,

@@ -6,8 +6,8 @@ post's coordinates (1-based, x to the right, y up); :meth:`GridWorld.to_state` a
 :meth:`GridWorld.to_cell` are the one place that converts.
 
 Every cell is a state, the obstacle included, so ``U.reshape(n_rows, n_cols)`` is the
-picture; the obstacle and the terminals are boolean masks (``env.obstacle``,
-``env.terminal``), never sentinel values inside value arrays.
+picture; the obstacle, cliff cells and the terminals are boolean masks (``env.obstacle``,
+``env.cliff``, ``env.terminal``), never sentinel values inside value arrays.
 """
 
 from __future__ import annotations
@@ -50,6 +50,8 @@ class GridWorld:
     Rewards:
         Received on entering a cell: ``step_reward`` for a non-terminal cell (bumping
         into a wall re-enters the same cell), ``terminal_rewards[char]`` for a terminal.
+        Stepping into a cliff cell pays ``cliffs[char]`` and puts the agent back on the
+        start, without ending the episode (Sutton & Barto 2018, Example 6.6).
 
     Episode end:
         ``terminated`` on entering a terminal cell; ``truncated`` after ``max_steps``
@@ -57,16 +59,19 @@ class GridWorld:
 
     Arguments:
         grid: rows of the map, top row first. ``.`` free, ``S`` start (exactly one),
-            ``#`` obstacle, and one character per terminal kind (``terminal_rewards``).
+            ``#`` obstacle, one character per terminal kind (``terminal_rewards``) and per
+            cliff kind (``cliffs``).
         step_reward: reward for entering a non-terminal cell.
         slip: probability that the move goes perpendicular instead, in [0, 1).
         terminal_rewards: map character -> reward of that terminal,
             default ``{"+": 1.0, "-": -1.0}``.
+        cliffs: map character -> reward for stepping into such a cell, default none.
         max_steps: episode length at which ``step`` reports ``truncated``.
 
     Attributes:
         n_states, n_actions, n_rows, n_cols: sizes.
-        terminal, obstacle: boolean masks, shape ``(n_states,)``.
+        terminal, obstacle, cliff: boolean masks, shape ``(n_states,)``; ``blocked`` is
+            obstacle or cliff: the cells the agent is never in.
         cell_reward: reward for entering each state, shape ``(n_states,)``.
         start_state: the ``S`` cell's state.
         P: ``P[s][a] = [(prob, next_state, reward, terminated), ...]`` (Gymnasium's
@@ -85,13 +90,15 @@ class GridWorld:
         step_reward: float = -0.04,
         slip: float = 0.2,
         terminal_rewards: Mapping[str, float] | None = None,
+        cliffs: Mapping[str, float] | None = None,
         max_steps: int = 1000,
         name: str = "grid world",
     ) -> None:
         terminal_rewards = dict(
             {"+": 1.0, "-": -1.0} if terminal_rewards is None else terminal_rewards
         )
-        self.grid = _check_map(grid, terminal_rewards)
+        self.cliffs = dict(cliffs or {})
+        self.grid = _check_map(grid, terminal_rewards, self.cliffs)
         self.name = name
         self.step_reward = check_in_range("step_reward", step_reward, -1e6, 1e6)
         self.slip = check_in_range("slip", slip, 0.0, 1.0, high_open=True)
@@ -101,30 +108,31 @@ class GridWorld:
         self.n_states = self.n_rows * self.n_cols
         chars = [c for row in self.grid for c in row]
         self.obstacle = np.array([c == MAP_OBSTACLE for c in chars])
+        self.cliff = np.array([c in self.cliffs for c in chars])
         self.terminal = np.array([c in terminal_rewards for c in chars])
         self.start_state = chars.index(MAP_START)
-        self.cell_reward = np.array(
-            [
-                terminal_rewards[c]
-                if c in terminal_rewards
-                else 0.0
-                if c == MAP_OBSTACLE
-                else self.step_reward
-                for c in chars
-            ]
-        )
+        self.cell_reward = np.array([self._reward_of(c) for c in chars])
         self.P = self._transition_table()
         self._tabulate_outcomes()
         self.np_random = np.random.default_rng()
         self._state: int | None = None
         self._elapsed = 0
 
+    def _reward_of(self, char: str) -> float:
+        """The reward for entering a cell marked ``char`` (0 for the obstacle, never entered)."""
+        if char in self.terminal_rewards:
+            return float(self.terminal_rewards[char])
+        if char in self.cliffs:
+            return float(self.cliffs[char])
+        return 0.0 if char == MAP_OBSTACLE else self.step_reward
+
     # ----------------------------------------------------------------- coordinates
     def to_state(self, cell: tuple[int, int]) -> int:
         """The state of cell ``(x, y)`` in the post's coordinates (1-based, y up).
 
         Raises:
-            ValueError: if the cell is not two integers, lies off the grid, or is the obstacle.
+            ValueError: if the cell is not two integers, lies off the grid, or is the obstacle
+                or a cliff.
         """
         try:
             x, y = cell
@@ -139,10 +147,9 @@ class GridWorld:
                 f"and y in [1, {self.n_rows}]"
             )
         state = (self.n_rows - int(y)) * self.n_cols + (int(x) - 1)
-        if self.obstacle[state]:
-            raise ValueError(
-                f"cell {tuple(cell)!r} is the obstacle, not a state the agent can be in"
-            )
+        if self.blocked[state]:
+            kind = "the obstacle" if self.obstacle[state] else "a cliff cell"
+            raise ValueError(f"cell {tuple(cell)!r} is {kind}, not a state the agent can be in")
         return state
 
     def to_cell(self, state: int) -> tuple[int, int]:
@@ -157,8 +164,13 @@ class GridWorld:
 
     @property
     def nonterminal(self) -> np.ndarray:
-        """Mask of the states an episode can be in: neither terminal nor obstacle."""
-        return ~self.terminal & ~self.obstacle
+        """Mask of the states an episode can be in: neither terminal nor blocked."""
+        return ~self.terminal & ~self.blocked
+
+    @property
+    def blocked(self) -> np.ndarray:
+        """Mask of the cells the agent is never in: the obstacle and cliff cells."""
+        return self.obstacle | self.cliff
 
     @property
     def nonterminal_states(self) -> np.ndarray:
@@ -182,7 +194,7 @@ class GridWorld:
         for s in range(self.n_states):
             row = []
             for a in range(self.n_actions):
-                if self.terminal[s] or self.obstacle[s]:
+                if self.terminal[s] or self.blocked[s]:
                     # Absorbing: never sampled in an episode, but keeps P complete.
                     row.append([(1.0, s, 0.0, True)])
                     continue
@@ -192,14 +204,16 @@ class GridWorld:
                     if prob > 0:
                         nxt = self._move(s, move)
                         probs[nxt] = probs.get(nxt, 0.0) + prob
-                row.append(
-                    [
-                        (p, n, float(self.cell_reward[n]), bool(self.terminal[n]))
-                        for n, p in probs.items()
-                    ]
-                )
+                row.append([self._outcome(p, n) for n, p in probs.items()])
             table.append(row)
         return table
+
+    def _outcome(self, prob: float, cell: int) -> tuple[float, int, float, bool]:
+        """Entering ``cell``: its reward; a cliff cell sends the agent back to the start."""
+        reward = float(self.cell_reward[cell])
+        if self.cliff[cell]:
+            return prob, self.start_state, reward, False
+        return prob, cell, reward, bool(self.terminal[cell])
 
     def _tabulate_outcomes(self) -> None:
         k = max(len(outs) for row in self.P for outs in row)
@@ -301,21 +315,23 @@ class GridWorld:
 
     def format_values(self, U: np.ndarray, decimals: int = 3) -> str:
         """``U`` (shape ``(n_states,)``) as a text table in the grid's layout; the obstacle
-        prints as ``###``."""
+        prints as ``###``, cliff cells as ``~~~``."""
         U = self._check_vector("U", U)
-        width = decimals + 3 + int(np.log10(max(1.0, np.abs(U[~self.obstacle]).max())))
+        width = decimals + 3 + int(np.log10(max(1.0, np.abs(U[~self.blocked]).max())))
         rows = []
         for r in range(self.n_rows):
             cells = []
             for c in range(self.n_cols):
                 s = r * self.n_cols + c
-                text = "#" * min(width, 3) if self.obstacle[s] else f"{U[s]:.{decimals}f}"
+                mark = "#" if self.obstacle[s] else "~" if self.cliff[s] else ""
+                text = mark * min(width, 3) if mark else f"{U[s]:.{decimals}f}"
                 cells.append(text.rjust(width))
             rows.append("  ".join(cells))
         return "\n".join(rows)
 
     def format_policy(self, policy: np.ndarray) -> str:
-        """An action per state (shape ``(n_states,)``) as arrows; ``*`` terminal, ``#`` obstacle."""
+        """An action per state (shape ``(n_states,)``) as arrows; ``*`` terminal, ``#`` obstacle,
+        ``C`` cliff."""
         policy = self._check_vector("policy", policy)
         rows = []
         for r in range(self.n_rows):
@@ -325,6 +341,8 @@ class GridWorld:
                 cells.append(
                     "#"
                     if self.obstacle[s]
+                    else "C"
+                    if self.cliff[s]
                     else "*"
                     if self.terminal[s]
                     else ACTION_ARROWS[check_index("action", policy[s], self.n_actions)]
@@ -400,17 +418,23 @@ def exploring_start(candidates: np.ndarray, rng: np.random.Generator) -> int:
     return candidates[uniform_index(candidates.shape[0], rng)]
 
 
-def _check_map(grid: Sequence[str], terminal_rewards: Mapping[str, float]) -> tuple[str, ...]:
+def _check_map(
+    grid: Sequence[str], terminal_rewards: Mapping[str, float], cliffs: Mapping[str, float]
+) -> tuple[str, ...]:
     if isinstance(grid, str) or not len(grid):
         raise ValueError(f"grid must be a non-empty list of strings, one per row, got {grid!r}")
     rows = tuple(str(row) for row in grid)
-    allowed = {MAP_FREE, MAP_START, MAP_OBSTACLE, *terminal_rewards}
-    for key in terminal_rewards:
-        if len(key) != 1 or key in {MAP_FREE, MAP_START, MAP_OBSTACLE}:
-            raise ValueError(
-                "terminal_rewards keys must be single characters other than '.', 'S', '#', "
-                f"got {key!r}"
-            )
+    allowed = {MAP_FREE, MAP_START, MAP_OBSTACLE, *terminal_rewards, *cliffs}
+    for name, keys in (("terminal_rewards", terminal_rewards), ("cliffs", cliffs)):
+        for key in keys:
+            if len(key) != 1 or key in {MAP_FREE, MAP_START, MAP_OBSTACLE}:
+                raise ValueError(
+                    f"{name} keys must be single characters other than '.', 'S', '#', got {key!r}"
+                )
+    if set(terminal_rewards) & set(cliffs):
+        raise ValueError(
+            f"a character cannot be both terminal and cliff: {set(terminal_rewards) & set(cliffs)}"
+        )
     if len({len(r) for r in rows}) != 1 or not rows[0]:
         raise ValueError(
             f"grid rows must be non-empty and of equal length, got lengths {[len(r) for r in rows]}"
@@ -465,4 +489,25 @@ def random_walk(
         slip=0.0,
         terminal_rewards={"-": left_reward, "+": right_reward},
         name=f"{n_states}-state random walk",
+    )
+
+
+CLIFF_MAP = ("............", "............", "............", "SCCCCCCCCCCG")
+
+
+def cliff_walking() -> GridWorld:
+    """Sutton & Barto's cliff walking (2018, Example 6.6): a 12 x 4 grid, start at the
+    bottom left (1, 1), goal at the bottom right (12, 1), the cliff between them.
+
+    Every step costs -1 (entering the goal too); stepping into the cliff costs -100 and
+    puts the agent back on the start without ending the episode; no slipping. With
+    gamma = 1 the best path runs along the edge of the cliff (13 steps, return -13).
+    """
+    return GridWorld(
+        CLIFF_MAP,
+        step_reward=-1.0,
+        slip=0.0,
+        terminal_rewards={"G": -1.0},
+        cliffs={"C": -100.0},
+        name="cliff walking",
     )
