@@ -214,3 +214,120 @@ def plot_mean_band(
     mean, low, high = mean_band(samples, level=level)
     (line,) = ax.plot(x, mean, label=f"{label} ({samples.shape[0]} runs)", color=color)
     ax.fill_between(x, low, high, color=line.get_color(), alpha=0.25, linewidth=0)
+
+
+# Corners (as offsets from the cell centre) of the triangle each action owns in a Q cell.
+_TRIANGLES = (
+    ((0, 0), (-0.5, 0.5), (0.5, 0.5)),  # UP: top
+    ((0, 0), (0.5, 0.5), (0.5, -0.5)),  # RIGHT
+    ((0, 0), (0.5, -0.5), (-0.5, -0.5)),  # DOWN
+    ((0, 0), (-0.5, -0.5), (-0.5, 0.5)),  # LEFT
+)
+
+
+class QView:
+    """Action values of a world on one Axes: each cell split into four triangles (UP at
+    the top, then clockwise), coloured and labelled by ``Q(s, a)``, with an arrow for the
+    greedy action; redrawn in place by ``update``.
+
+    Args:
+        env: a world.
+        ax: the Axes.
+        decimals: digits of each printed value.
+        limit: colour scale from ``-limit`` to ``+limit``; default the largest ``|Q|``.
+    """
+
+    def __init__(self, env, ax: Axes, *, decimals: int = 2, limit: float | None = None):
+        from matplotlib.collections import PolyCollection
+        from matplotlib.patches import Polygon
+
+        self.env, self.ax, self.decimals, self.limit = env, ax, decimals, limit
+        self.states = np.flatnonzero(env.nonterminal)
+        centres = np.array([env.to_cell(s) for s in self.states], dtype=float).reshape(-1, 2)
+        polygons = [centre + np.array(tri) for centre in centres for tri in _TRIANGLES]
+        self.triangles = PolyCollection(
+            polygons, cmap=VALUE_CMAP, norm=TwoSlopeNorm(0.0, -1.0, 1.0), edgecolors="lightgrey"
+        )
+        ax.add_collection(self.triangles)
+        offsets = np.array([(0, 0.32), (0.3, 0), (0, -0.32), (-0.3, 0)])
+        self.texts = [
+            ax.text(*(centre + offset), "", ha="center", va="center", fontsize=7)
+            for centre in centres
+            for offset in offsets
+        ]
+        self.arrows = ax.quiver(
+            centres[:, 0],
+            centres[:, 1],
+            np.zeros(len(centres)),
+            np.zeros(len(centres)),
+            angles="xy",
+            scale_units="xy",
+            scale=1,
+            width=0.006,
+            color="black",
+            zorder=4,
+        )
+        for s in np.flatnonzero(~env.nonterminal):
+            x, y = env.to_cell(s)
+            if env.blocked[s]:
+                colour = OBSTACLE_COLOUR if env.obstacle[s] else CLIFF_COLOUR
+                ax.add_patch(Rectangle((x - 0.5, y - 0.5), 1, 1, color=colour))
+            else:
+                reward = env.cell_reward[s]
+                ax.add_patch(Rectangle((x - 0.5, y - 0.5), 1, 1, color="white"))
+                ax.text(x, y, f"terminal\n{reward:+g}", ha="center", va="center", fontsize=8)
+        self.frame = ax.add_patch(
+            Rectangle(
+                (0, 0), 1, 1, fill=False, lw=3, color=HIGHLIGHT_COLOUR, visible=False, zorder=5
+            )
+        )
+        self.taken = ax.add_patch(
+            Polygon(_TRIANGLES[0], fill=False, lw=2.5, color="navy", visible=False, zorder=6)
+        )
+        ax.set_xlim(0.5, env.n_cols + 0.5)
+        ax.set_ylim(0.5, env.n_rows + 0.5)
+        ax.set_aspect("equal")
+        ax.set_xticks(range(1, env.n_cols + 1))
+        ax.set_yticks(range(1, env.n_rows + 1))
+        ax.set_xlabel("x")
+        ax.set_ylabel("y")
+
+    def update(
+        self, Q: np.ndarray, *, highlight: int | None = None, action: int | None = None
+    ) -> None:
+        """Show ``Q`` (shape ``(n_states, n_actions)``); frame the state ``highlight`` in red
+        and outline the triangle of ``action`` there."""
+        values = np.asarray(Q, dtype=float)[self.states]
+        limit = self.limit or max(1e-9, float(np.abs(values).max()))
+        self.triangles.set_norm(TwoSlopeNorm(0.0, -limit, limit))
+        self.triangles.set_array(values.reshape(-1))
+        for text, value in zip(self.texts, values.reshape(-1), strict=True):
+            text.set_text(f"{value:.{self.decimals}f}")
+        best = values.argmax(axis=1)
+        # No arrow where the best value is tied: the greedy choice there is a coin toss.
+        undecided = (values == values.max(axis=1, keepdims=True)).sum(axis=1) > 1
+        dx = np.where(undecided, 0.0, np.array([0.0, 0.18, 0.0, -0.18])[best])
+        dy = np.where(undecided, 0.0, np.array([0.18, 0.0, -0.18, 0.0])[best])
+        self.arrows.set_UVC(dx, dy)
+        if highlight is None:
+            self.frame.set_visible(False)
+            self.taken.set_visible(False)
+            return
+        x, y = self.env.to_cell(highlight)
+        self.frame.set_xy((x - 0.5, y - 0.5))
+        self.frame.set_visible(True)
+        if action is not None:
+            self.taken.set_xy(np.array(_TRIANGLES[action]) + (x, y))
+        self.taken.set_visible(action is not None)
+
+
+def plot_q(
+    env, Q: np.ndarray, ax: Axes | None = None, *, title: str | None = None, decimals: int = 2
+) -> Axes:
+    """Action values ``Q`` (shape ``(n_states, n_actions)``), four triangles per cell and the
+    greedy arrow (``QView``)."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(2.2 * env.n_cols + 1, 2.2 * env.n_rows))
+    QView(env, ax, decimals=decimals).update(Q)
+    ax.set_title(title if title is not None else f"Q in the {env.name} world")
+    return ax

@@ -15,10 +15,13 @@ import ipywidgets as widgets
 import numpy as np
 from matplotlib.figure import Figure
 
-from tdlib.plotting import GridView
+from tdlib.control import record_episode
+from tdlib.plotting import GridView, QView
+from tdlib.policies import epsilon_greedy_probabilities
 from tdlib.prediction import Episode, learn_episode
 from tdlib.rules import Update
 from tdlib.validation import check_alpha, check_gamma
+from tdlib.worlds import ACTION_NAMES
 
 
 def render(figure: Figure, image: widgets.Image) -> None:
@@ -361,3 +364,217 @@ class LivePlot(widgets.VBox):
         self.figure.clear()
         self.draw(self.figure, **self.values)
         render(self.figure, self.image)
+
+
+def _pair_name(env, state: int, action: int) -> str:
+    return f"Q({_cell_name(env, state)},{ACTION_NAMES[action]})"
+
+
+def control_arithmetic(
+    env, update: Update, algorithm: str, alpha: float, gamma: float, bootstrap: float
+) -> str:
+    """A SARSA, Expected SARSA or Q-learning update written out with its numbers.
+
+    ``Q((1,1),UP) <- 0.0 + 0.5 * (-0.04 + 0.9 * Q((1,2),RIGHT) - 0.0) = -0.02`` where the
+    bootstrapped term reads, by algorithm, ``Q(s',a')``, ``sum_a pi(a|s') Q(s',a)`` or
+    ``max_a Q(s',a)``, followed by its value.
+
+    Args:
+        bootstrap: the value of that term when the update was made (0 after a terminal).
+    """
+    if update.terminated:
+        term = "0.0 (terminal)"
+    elif algorithm == "sarsa":
+        term = f"{_pair_name(env, update.next_state, update.next_action)}={_term(bootstrap)}"
+    elif algorithm == "expected_sarsa":
+        term = f"E_pi[Q({_cell_name(env, update.next_state)},a)]={_term(bootstrap)}"
+    else:
+        term = f"max_a Q({_cell_name(env, update.next_state)},a)={_term(bootstrap)}"
+    return (
+        f"{_pair_name(env, update.state, update.action)} <- {format_number(update.old_value)} + "
+        f"{format_number(alpha)} * ({format_number(update.reward)} + "
+        f"{format_number(gamma)} * {term} "
+        f"- {_term(update.old_value)}) = {format_number(update.new_value)}"
+    )
+
+
+class ControlStepThrough(StepThrough):
+    """Step through SARSA, Expected SARSA or Q-learning updates, episode after episode.
+
+    Each position k shows Q after update k (four values per cell, the greedy arrow), the
+    state-action pair just updated framed, the tuple (s, a, r, s', a') and the update
+    written out. For Q-learning the next action a' the behaviour takes is shown beside
+    the greedy action of the target policy pi and the max that the target uses.
+    "Next episode" keeps the learned Q and samples a new episode; alpha and epsilon
+    sliders replay the current episode with the same random draws.
+
+    Args:
+        env: the world.
+        algorithm: ``"sarsa"``, ``"expected_sarsa"`` or ``"q_learning"``.
+        alpha, gamma, epsilon: the parameters.
+        behaviour: a fixed behaviour policy mu (an action per state), else epsilon-greedy on Q.
+        Q0: action values before the first episode, default zeros.
+        seed: episode i is drawn from ``np.random.default_rng([seed, i])``.
+        exploring_starts: uniform first state and action (default True).
+        max_steps: cap on an episode's length.
+    """
+
+    def __init__(
+        self,
+        env,
+        *,
+        algorithm: str = "sarsa",
+        alpha: float = 0.5,
+        gamma: float = 0.9,
+        epsilon: float = 0.1,
+        behaviour: np.ndarray | None = None,
+        Q0: np.ndarray | None = None,
+        seed: int = 0,
+        exploring_starts: bool = True,
+        max_steps: int = 100,
+    ) -> None:
+        if algorithm not in ("sarsa", "expected_sarsa", "q_learning"):
+            raise ValueError(
+                f"algorithm must be 'sarsa', 'expected_sarsa' or 'q_learning', got {algorithm!r}"
+            )
+        self.env, self.algorithm, self.behaviour, self.seed = env, algorithm, behaviour, seed
+        self.exploring_starts, self.max_steps, self.gamma = (
+            exploring_starts,
+            max_steps,
+            check_gamma(gamma),
+        )
+        self.Q0 = (
+            np.zeros((env.n_states, env.n_actions)) if Q0 is None else np.array(Q0, dtype=float)
+        )
+        self.episode_index = 0
+        controls = self._build_controls(1)
+        self.alpha_slider = widgets.FloatSlider(
+            value=check_alpha(alpha), min=0.01, max=1.0, step=0.01, description="alpha"
+        )
+        self.epsilon_slider = widgets.FloatSlider(
+            value=epsilon, min=0.0, max=1.0, step=0.01, description="epsilon"
+        )
+        for slider in (self.alpha_slider, self.epsilon_slider):
+            slider.observe(lambda change: self._replay(), names="value")
+        self.next_button = widgets.Button(
+            description="Next episode", icon="forward", tooltip="keep Q, new episode"
+        )
+        self.next_button.on_click(self._next_episode)
+        self.image = widgets.Image(format="png")
+        self.arithmetic = widgets.HTML()
+        self.status = widgets.HTML()
+        self.figure = Figure(figsize=(2.0 * env.n_cols + 0.8, 1.8 * env.n_rows + 0.6), dpi=80)
+        self.view = QView(env, self.figure.add_subplot())
+        self._title = self.view.ax.set_title("")
+        self.figure.subplots_adjust(left=0.08, right=0.98, bottom=0.1, top=0.9)
+        sliders = widgets.HBox([self.alpha_slider, self.epsilon_slider, self.next_button])
+        super().__init__([controls, sliders, self.arithmetic, self.image, self.status])
+        self._replay()
+
+    def _record(self, max_steps: int) -> tuple[np.ndarray, list[Update]]:
+        return record_episode(
+            self.env,
+            self.Q0,
+            algorithm=self.algorithm,
+            alpha=self.alpha_slider.value,
+            gamma=self.gamma,
+            epsilon=self.epsilon_slider.value,
+            behaviour=self.behaviour,
+            rng=np.random.default_rng([self.seed, self.episode_index]),
+            exploring_starts=self.exploring_starts,
+            max_steps=max_steps,
+        )
+
+    def _replay(self) -> None:
+        """Record the episode through ``record_episode``; Q after each k from the same
+        episode cut after k steps (same draws, so the same first k updates)."""
+        _, self.updates = self._record(self.max_steps)
+        T = len(self.updates)
+        self.values = np.array([self.Q0] + [self._record(k)[0] for k in range(1, T + 1)])
+        self.view.limit = max(1e-9, float(np.abs(self.values).max()))
+        self.k_slider.max = self.play.max = T
+        self._show()
+
+    def _next_episode(self, _button=None) -> None:
+        self.Q0 = self.values[-1].copy()
+        self.episode_index += 1
+        self.k_slider.value = 0
+        self._replay()
+
+    def _show(self) -> None:
+        env, k, T = self.env, self.k, len(self.updates)
+        title = f"episode {self.episode_index + 1}, update k = {k} of {T}"
+        if k == 0:
+            self.view.update(self.values[0])
+            self.arithmetic.value = "<b>Press Step</b> to apply the first update of this episode."
+        else:
+            update = self.updates[k - 1]
+            self.view.update(self.values[k], highlight=update.state, action=update.action)
+            line = control_arithmetic(
+                env,
+                update,
+                self.algorithm,
+                self.alpha_slider.value,
+                self.gamma,
+                self._next_term(update, self.values[k - 1]),
+            )
+            self.arithmetic.value = (
+                f"<code style='font-size:110%'>{html.escape(line)}</code><br>"
+                + self._tuple_html(update, k)
+            )
+        self._title.set_text(title)
+        self.status.value = self._history_html(k)
+        render(self.figure, self.image)
+
+    def _next_term(self, update: Update, Q_before: np.ndarray) -> float:
+        """The bootstrapped term's value, read off the table as it was before the update."""
+        if update.terminated:
+            return 0.0
+        s = update.next_state
+        if self.algorithm == "sarsa":
+            return float(Q_before[s, update.next_action])
+        if self.algorithm == "q_learning":
+            return float(Q_before[s].max())
+        probs = epsilon_greedy_probabilities(Q_before, s, self.epsilon_slider.value)
+        return float(probs @ Q_before[s])
+
+    def _tuple_html(self, update: Update, k: int) -> str:
+        env = self.env
+        nxt = (
+            "none: the episode ended"
+            if update.next_action is None
+            else ACTION_NAMES[update.next_action]
+        )
+        parts = [
+            f"s = {_cell_name(env, update.state)}, a = {ACTION_NAMES[update.action]}, "
+            f"r = {format_number(update.reward)}, s' = {_cell_name(env, update.next_state)}, "
+            f"a' = {nxt}"
+        ]
+        if self.algorithm == "q_learning" and not update.terminated:
+            Q = self.values[k]
+            greedy = [
+                ACTION_NAMES[a]
+                for a in np.flatnonzero(Q[update.next_state] == Q[update.next_state].max())
+            ]
+            who = "mu" if self.behaviour is not None else "the epsilon-greedy behaviour"
+            parts.append(
+                f"next, {who} takes a' = {nxt}; the greedy target policy pi would take "
+                f"{' or '.join(greedy)}"
+                " (the target uses the max whatever is taken)"
+            )
+        return "<br>".join(html.escape(p) for p in parts)
+
+    def _history_html(self, k: int) -> str:
+        env = self.env
+        rows = "".join(
+            f"<tr><td>{u.k}</td><td>{_cell_name(env, u.state)}</td>"
+            f"<td>{ACTION_NAMES[u.action]}</td>"
+            f"<td>{format_number(u.reward)}</td><td>{_cell_name(env, u.next_state)}</td>"
+            f"<td>{'' if u.next_action is None else ACTION_NAMES[u.next_action]}</td>"
+            f"<td>{format_number(u.new_value)}</td></tr>"
+            for u in self.updates[:k]
+        )
+        return (
+            "<table><tr><th>k</th><th>s</th><th>a</th><th>r</th><th>s'</th><th>a'</th>"
+            f"<th>new Q(s,a)</th></tr>{rows}</table>"
+        )

@@ -238,3 +238,28 @@ def test_bad_arguments_raise(env, algorithm, kwargs, message):
     kw = {**arguments(env, "td0" if algorithm == "td3" else algorithm), "episodes": 1, **kwargs}
     with pytest.raises(ValueError, match=message):
         run(algorithm, env, **kw)
+
+
+def test_glie_schedule_agrees_and_explores_less(env):
+    kw = arguments(env, "sarsa", episodes=400, runs=2, epsilon=0.5)
+    decayed = run("sarsa", env, epsilon_halflife=20, **kw)
+    assert_same(decayed, run("sarsa", env, epsilon_halflife=20, compiled=False, **kw))
+    constant = run("sarsa", env, **kw)
+    # Less exploration late on: shorter episodes and better returns than a constant 0.5.
+    assert decayed.returns[:, -200:].mean() > constant.returns[:, -200:].mean()
+    with pytest.raises(ValueError, match="epsilon_halflife is for control algorithms"):
+        run("td0", env, epsilon_halflife=10, **arguments(env, "td0", episodes=1))
+    with pytest.raises(ValueError, match=r"epsilon_halflife must be in \(0, inf\)"):
+        run("sarsa", env, epsilon_halflife=0, **arguments(env, "sarsa", episodes=1))
+
+
+def test_cliff_sarsa_is_safe_and_q_learning_walks_the_edge():
+    from tdlib.worlds import cliff_walking
+
+    cliff = cliff_walking()
+    kw = {"episodes": 500, "runs": 10, "alpha": 0.5, "gamma": 1.0, "epsilon": 0.1}
+    sarsa, q = run("sarsa", cliff, **kw), run("q_learning", cliff, **kw)
+    # Online returns: SARSA's safe path pays more than Q-learning's falls from the edge.
+    assert sarsa.returns[:, 100:].mean() > q.returns[:, 100:].mean()
+    edge = cliff.to_state((2, 2))
+    assert (q.values[:, edge].argmax(axis=1) == 1).mean() >= 0.8  # RIGHT along the edge

@@ -82,3 +82,35 @@ def test_random_policy():
     assert probs.sum() == pytest.approx(12)
     with pytest.raises(ValueError, match="actions must be a non-empty subset"):
         random_policy(env, (4,))
+
+
+def test_softmax_probabilities_and_the_limit_of_low_temperature():
+    from tdlib.policies import softmax_action, softmax_probabilities
+
+    Q = np.array([[1.0, 3.0, 3.0, 0.0]])
+    hot = softmax_probabilities(Q, 0, 1e6)
+    np.testing.assert_allclose(hot, 0.25, atol=1e-5)
+    warm = softmax_probabilities(Q, 0, 1.0)
+    np.testing.assert_allclose(warm, np.exp(Q[0]) / np.exp(Q[0]).sum())
+    gaps = [
+        np.abs(softmax_probabilities(Q, 0, t) - [0, 0.5, 0.5, 0]).max()
+        for t in (10, 1, 0.3, 0.1, 0.01)
+    ]
+    assert all(a > b for a, b in zip(gaps, gaps[1:], strict=False)) and gaps[-1] < 1e-12
+    f = frequencies(lambda rng: softmax_action(Q, 0, 1.0, rng))
+    np.testing.assert_allclose(f, warm, atol=0.015)
+    for bad in (0, -1.0):
+        with pytest.raises(ValueError, match=r"temperature must be in \(0, inf\)"):
+            softmax_probabilities(Q, 0, bad)
+
+
+def test_validated_epsilon_greedy():
+    from tdlib.policies import epsilon_greedy, epsilon_greedy_probabilities
+
+    Q = np.array([[0.0, 1.0, 0.0, 0.0]])
+    np.testing.assert_allclose(epsilon_greedy_probabilities(Q, 0, 0.4), [0.1, 0.7, 0.1, 0.1])
+    assert epsilon_greedy(Q, 0, 0.0, np.random.default_rng(0)) == 1
+    with pytest.raises(ValueError, match=r"epsilon must be in \[0, 1\], got 1.5"):
+        epsilon_greedy(Q, 0, 1.5, np.random.default_rng(0))
+    with pytest.raises(ValueError, match=r"state must be an integer in \[0, 0\]"):
+        epsilon_greedy_probabilities(Q, 3, 0.1)

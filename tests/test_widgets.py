@@ -134,3 +134,46 @@ def test_live_plot_redraws_on_every_change():
     assert calls == [(1.0, "a"), (2.0, "a"), (2.0, "b")]
     assert plot.image.value != first and plot.image.value[:4] == b"\x89PNG"
     assert len(plot.figure.axes) == 1  # cleared before each draw
+
+
+def test_control_step_through_sarsa_and_q_learning():
+    from tdlib.policies import exploratory_policy
+    from tdlib.widgets import ControlStepThrough
+
+    env = cleaning_robot()
+    sarsa = ControlStepThrough(env, algorithm="sarsa", alpha=0.5, gamma=0.9, epsilon=0.1, seed=0)
+    assert sarsa.k == 0 and "Press Step" in shown(sarsa)
+    sarsa.step_button.click()
+    first = sarsa.updates[0]
+    text = shown(sarsa)
+    assert (
+        f"Q({env.to_cell(first.state)[0]},{env.to_cell(first.state)[1]})" not in text
+    )  # pairs, not cells
+    assert "Q((1,1),RIGHT) <- 0.0 + 0.5 * (-0.04 + 0.9 * Q((2,1),UP)=0.0 - 0.0) = -0.02" in text
+    assert "s = (1,1), a = RIGHT, r = -0.04, s' = (2,1), a' = UP" in text
+    np.testing.assert_allclose(sarsa.values[1][env.to_state((1, 1)), 1], -0.02)
+    image = sarsa.image.value
+    sarsa.step_button.click()
+    assert sarsa.image.value != image
+    sarsa.back_button.click()
+    assert sarsa.k == 1
+    # Next episode keeps what was learned.
+    learned = sarsa.values[-1].copy()
+    sarsa.next_button.click()
+    assert sarsa.k == 0 and sarsa.episode_index == 1
+    np.testing.assert_array_equal(sarsa.values[0], learned)
+
+    q = ControlStepThrough(
+        env, algorithm="q_learning", behaviour=exploratory_policy(env), epsilon=0.1, seed=0
+    )
+    for _ in range(3):
+        q.step_button.click()
+    text = shown(q)
+    assert "max_a Q((1,2),a)=0.0" in text and "mu takes a' = UP" in text
+    assert "the greedy target policy pi would take" in text
+    before = q.updates
+    q.alpha_slider.value = 0.1
+    assert [(u.state, u.action) for u in q.updates] == [(u.state, u.action) for u in before]
+    assert "0.1 * (-0.04" in shown(q)
+    with pytest.raises(ValueError, match="algorithm must be"):
+        ControlStepThrough(env, algorithm="sarsa_lambda")

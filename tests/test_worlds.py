@@ -200,3 +200,29 @@ def test_random_walk_table_and_true_values():
     np.testing.assert_allclose(V[long_walk.nonterminal], np.linspace(-0.9, 0.9, 19), atol=1e-12)
     with pytest.raises(ValueError, match="n_states must be an integer >= 1"):
         random_walk(0)
+
+
+def test_cliff_walking_table():
+    from tdlib import dp
+    from tdlib.worlds import cliff_walking
+
+    cliff = cliff_walking()
+    assert (cliff.n_cols, cliff.n_rows) == (12, 4) and cliff.cliff.sum() == 10
+    start = cliff.start_state
+    assert cliff.to_cell(start) == (1, 1)
+    # Stepping into the cliff: -100, back to the start, the episode goes on.
+    assert cliff.P[start][RIGHT] == [(1.0, start, -100.0, False)]
+    assert cliff.P[cliff.to_state((5, 2))][DOWN] == [(1.0, start, -100.0, False)]
+    assert cliff.P[cliff.to_state((12, 2))][DOWN] == [(1.0, cliff.to_state((12, 1)), -1.0, True)]
+    assert cliff.P[start][UP] == [(1.0, cliff.to_state((1, 2)), -1.0, False)]
+    assert not cliff.nonterminal[cliff.cliff].any()
+    with pytest.raises(ValueError, match="cliff cell"):
+        cliff.to_state((3, 1))
+    V = dp.value_iteration(cliff, 1.0, convention="td")
+    assert V[start] == pytest.approx(-13.0)  # up, eleven steps along the edge, down
+    cliff.reset(seed=0)
+    state, reward, terminated, _, _ = cliff.step(RIGHT)
+    assert (state, reward, terminated) == (start, -100.0, False)
+    assert "~~~" in cliff.format_values(V) and "C" in cliff.format_policy(
+        dp.greedy_policy(cliff, V, 1.0, convention="td")
+    )

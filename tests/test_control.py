@@ -1,0 +1,55 @@
+import numpy as np
+import pytest
+
+from tdlib.control import record_episode
+from tdlib.worlds import cleaning_robot
+
+
+@pytest.fixture
+def env():
+    return cleaning_robot()
+
+
+@pytest.mark.parametrize(
+    "algorithm", ["sarsa", "expected_sarsa", "q_learning", "sarsa_lambda", "watkins_q_lambda"]
+)
+def test_record_episode_is_consistent(env, algorithm):
+    lam = 0.8 if "lambda" in algorithm else None
+    kw = {
+        "algorithm": algorithm,
+        "alpha": 0.5,
+        "gamma": 0.9,
+        "epsilon": 0.2,
+        "lam": lam,
+        "exploring_starts": True,
+    }
+    Q, updates = record_episode(env, np.zeros((12, 4)), rng=np.random.default_rng(4), **kw)
+    assert updates[-1].terminated and updates[-1].next_action is None
+    assert all(u.next_action is not None for u in updates[:-1])
+    for before, after in zip(updates, updates[1:], strict=False):
+        assert after.state == before.next_state and after.action == before.next_action
+    for u in updates:
+        assert u.delta == pytest.approx(u.target - u.old_value)
+        assert u.new_value == pytest.approx(
+            u.old_value + 0.5 * u.delta * (1 if u.trace is None else u.trace[u.state, u.action])
+        )
+    # The first k steps replay exactly when the episode is cut after k steps.
+    k = max(1, len(updates) // 2)
+    _, prefix = record_episode(
+        env, np.zeros((12, 4)), rng=np.random.default_rng(4), max_steps=k, **kw
+    )
+    assert [(u.state, u.action, u.new_value) for u in prefix] == [
+        (u.state, u.action, u.new_value) for u in updates[:k]
+    ]
+
+
+def test_record_episode_rejects_bad_arguments(env):
+    rng = np.random.default_rng(0)
+    with pytest.raises(ValueError, match="algorithm must be one of"):
+        record_episode(env, np.zeros((12, 4)), algorithm="td0", alpha=0.1, gamma=0.9, rng=rng)
+    with pytest.raises(ValueError, match=r"Q must have shape \(12, 4\)"):
+        record_episode(env, np.zeros(12), algorithm="sarsa", alpha=0.1, gamma=0.9, rng=rng)
+    with pytest.raises(ValueError, match="lam is required"):
+        record_episode(
+            env, np.zeros((12, 4)), algorithm="sarsa_lambda", alpha=0.1, gamma=0.9, rng=rng
+        )
