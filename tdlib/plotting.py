@@ -64,7 +64,9 @@ class GridView:
             x, y = env.to_cell(s)
             if env.blocked[s]:
                 label = "obstacle" if env.obstacle[s] else "cliff"
-                ax.text(x, y, label, ha="center", va="center", color="white", fontsize=8)
+                if env.cliff[s]:
+                    ax.add_patch(Rectangle((x - 0.5, y - 0.5), 1, 1, color=CLIFF_COLOUR, zorder=2))
+                ax.text(x, y, label, ha="center", va="center", color="white", fontsize=8, zorder=3)
                 continue
             if env.terminal[s]:
                 reward = env.cell_reward[s]

@@ -102,3 +102,29 @@ def test_03_and_04_step_throughs():
     )
     assert "linked k: 5" in text
     assert "td0 changed: 1 td_lambda changed: 5" in text
+
+
+@pytest.mark.parametrize(
+    ("name", "expected"),
+    [
+        ("06_sarsa.ipynb", "Q((1,1),RIGHT) <- 0.0 + 0.5 * (-0.04 + 0.9 * Q((2,1),UP)=0.0"),
+        ("08_q_learning.ipynb", "mu takes a' ="),
+    ],
+)
+def test_control_step_throughs_change_q(name, expected):
+    text = run_with_probe(
+        name,
+        """
+        from tdlib.widgets import ControlStepThrough
+        w = first(ControlStepThrough)
+        before = w.image.value
+        for _ in range(3):
+            w.step_button.click()
+        changed = bool((w.values[w.k] != w.values[0]).any())
+        print("Q changed:", changed, "image changed:", w.image.value != before)
+        w.back_button.click(); w.back_button.click()
+        print(html.unescape(w.arithmetic.value))
+        """,
+    )
+    assert "Q changed: True image changed: True" in text
+    assert expected in text
