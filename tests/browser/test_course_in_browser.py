@@ -1,0 +1,111 @@
+"""The course as learners use it: every notebook opened in JupyterLab in Chromium, run
+top to bottom, and its widgets clicked."""
+
+from __future__ import annotations
+
+import statistics
+import time
+from pathlib import Path
+
+import pytest
+
+NOTEBOOKS = sorted(
+    p.name for p in (Path(__file__).resolve().parents[2] / "notebooks").glob("*.ipynb")
+)
+REDRAW_TIMES: list[float] = []
+
+
+def widget(panel, text: str):
+    """The outermost widget box that contains ``text`` (for example a button label)."""
+    return panel.locator(f".jupyter-widgets.widget-vbox:has-text('{text}')").first
+
+
+def image_src(box) -> str:
+    return box.locator("img").first.get_attribute("src") or ""
+
+
+def click_and_wait_for_redraw(panel, box, button) -> float:
+    """Click, then wait until the widget's picture changes; returns the seconds it took."""
+    before = image_src(box)
+    started = time.perf_counter()
+    button.click()
+    handle = box.locator("img").first.element_handle()
+    panel.page.wait_for_function(
+        "([img, old]) => img.getAttribute('src') !== old", arg=[handle, before], timeout=10_000
+    )
+    return time.perf_counter() - started
+
+
+def nudge(box, label: str, key: str) -> None:
+    """Move the slider labelled ``label`` one step with the keyboard, as a learner would."""
+    box.locator(f".widget-slider:has(label:text-is('{label}')) .noUi-handle").first.press(key)
+
+
+def interact_01(panel) -> None:
+    box = widget(panel, "Step")
+    step = box.locator("button:has-text('Step')").first
+    for _ in range(3):
+        REDRAW_TIMES.append(click_and_wait_for_redraw(panel, box, step))
+    box.get_by_text("U(1,3) <- 0.0 + 0.1 * (-0.04 + 0.9 * (-0.004) - 0.0) = -0.00436").wait_for()
+    REDRAW_TIMES.append(
+        click_and_wait_for_redraw(panel, box, box.locator("button:has-text('Back')").first)
+    )
+    box.get_by_text("U(1,2) <- 0.0 + 0.1 * (-0.04 + 0.9 * 0.0 - 0.0) = -0.004").first.wait_for()
+    nudge(box, "alpha", "ArrowRight")
+    box.get_by_text("U(1,2) <- 0.0 + 0.11 * (-0.04 + 0.9 * 0.0 - 0.0) = -0.0044").first.wait_for()
+    reset = box.locator("button:has-text('Reset')").first
+    for _ in range(6):  # more timings: step, then back to the start
+        REDRAW_TIMES.append(click_and_wait_for_redraw(panel, box, step))
+        REDRAW_TIMES.append(click_and_wait_for_redraw(panel, box, reset))
+
+
+def interact_03(panel) -> None:
+    box = panel.locator(".jupyter-widgets.widget-vbox:has(label:text-is('lam'))").first
+    before = image_src(box)
+    nudge(box, "lam", "ArrowRight")
+    handle = box.locator("img").first.element_handle()
+    panel.page.wait_for_function(
+        "([img, old]) => img.getAttribute('src') !== old", arg=[handle, before], timeout=10_000
+    )
+
+
+def interact_control(panel) -> None:
+    box = widget(panel, "Next episode")
+    step = box.locator("button:has-text('Step')").first
+    for _ in range(2):
+        REDRAW_TIMES.append(click_and_wait_for_redraw(panel, box, step))
+    box.get_by_text("<- 0.0 + 0.5 * (-0.04").first.wait_for()
+    assert "Q((" in box.inner_text()
+
+
+INTERACTIONS = {
+    "01_td0_walkthrough.ipynb": interact_01,
+    "03_eligibility_traces.ipynb": interact_03,
+    "06_sarsa.ipynb": interact_control,
+    "08_q_learning.ipynb": interact_control,
+}
+
+
+@pytest.mark.parametrize("name", NOTEBOOKS)
+def test_notebook_in_the_browser(notebook_page, artifacts, name):
+    panel, errors = notebook_page(name)
+    stderr = panel.locator(".jp-OutputArea-output[data-mime-type='application/vnd.jupyter.stderr']")
+    assert stderr.all_inner_texts() == [], f"{name} printed to stderr or raised"
+    if name in INTERACTIONS:
+        INTERACTIONS[name](panel)
+    widgets_area = panel.locator(".jp-OutputArea-child:has(.jupyter-widgets img)")
+    if widgets_area.count():
+        widgets_area.first.screenshot(
+            path=str(artifacts / "screenshots" / f"{Path(name).stem}.png")
+        )
+    assert errors == [], f"browser console errors in {name}: {errors}"
+
+
+def test_click_to_redraw_median(artifacts, capsys):
+    if not REDRAW_TIMES:
+        pytest.skip("no widget was clicked (run with the notebook tests)")
+    median = statistics.median(REDRAW_TIMES) * 1000
+    line = f"click-to-redraw in the browser: median {median:.0f} ms over {len(REDRAW_TIMES)} clicks"
+    (artifacts / "redraw.txt").write_text(line + "\n")
+    with capsys.disabled():
+        print("\n" + line)
