@@ -5,13 +5,20 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: lab test lint bench
+.PHONY: lab test lint bench html present
 
 lab: $(STAMP)
 	$(BIN)/jupyter lab --notebook-dir=notebooks --ip=127.0.0.1 --allow-root
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
+
+html: $(STAMP)
+	$(BIN)/python -m tdlib.site site
+
+present: $(STAMP)
+	@test -n "$(NB)" || { echo "usage: make present NB=01"; exit 2; }
+	$(BIN)/voila --no-browser --Voila.ip=127.0.0.1 $(firstword $(wildcard notebooks/$(NB)_*.ipynb))
 
 bench: $(STAMP)
 	$(BIN)/python -m tdlib.bench
