@@ -22,14 +22,14 @@ from numba.extending import register_jitable
 from tdlib.policies import check_epsilon, epsilon_greedy_action, epsilon_soft_action
 from tdlib.rules import (
     Update,
-    check_trace,
+    check_algorithm,
     expected_sarsa_update,
     q_learning_update,
     sarsa_lambda_update,
     sarsa_update,
     watkins_q_lambda_update,
 )
-from tdlib.validation import check_alpha, check_gamma, check_in_range, check_positive_int
+from tdlib.validation import check_alpha, check_gamma, check_positive_int
 from tdlib.worlds import exploring_start, sample_transition, uniform_index
 
 SARSA, EXPECTED_SARSA, Q_LEARNING, SARSA_LAMBDA, WATKINS_Q_LAMBDA = range(5)
@@ -307,23 +307,12 @@ def control_episodes(
 def check_control_algorithm(
     algorithm: str, lam: float | None, trace: str
 ) -> tuple[int, float, int]:
-    """Validate a control algorithm's name, lam and trace kind.
+    """Validate a control algorithm's name, lam and trace kind (``rules.check_algorithm``).
 
     Returns:
         ``(algorithm code, lam as float (0 when unused), trace kind code)``.
     """
-    if algorithm not in ALGORITHMS:
-        raise ValueError(f"algorithm must be one of {list(ALGORITHMS)!r}, got {algorithm!r}")
-    kind = check_trace(trace)
-    if algorithm in LAMBDA_ALGORITHMS:
-        if lam is None:
-            raise ValueError(f"lam is required for {algorithm!r}: a number in [0, 1]")
-        return ALGORITHMS[algorithm], check_in_range("lam", lam, 0.0, 1.0), kind
-    if lam is not None:
-        raise ValueError(
-            f"lam is used only by the lambda algorithms, not by {algorithm!r}; leave it None"
-        )
-    return ALGORITHMS[algorithm], 0.0, kind
+    return check_algorithm(algorithm, ALGORITHMS, LAMBDA_ALGORITHMS, lam, trace)
 
 
 def record_episode(

@@ -20,12 +20,11 @@ from numba.extending import register_jitable
 
 from tdlib.dp import policy_probabilities
 from tdlib.policies import sample_action
-from tdlib.rules import Update, check_trace, mc_update, td0_update, td_lambda_update
+from tdlib.rules import Update, check_algorithm, mc_update, td0_update, td_lambda_update
 from tdlib.validation import (
     all_finite,
     check_alpha,
     check_gamma,
-    check_in_range,
     check_positive_int,
 )
 from tdlib.worlds import exploring_start, sample_transition
@@ -480,20 +479,9 @@ def learn_episode(
 def check_prediction_algorithm(
     algorithm: str, lam: float | None, trace: str
 ) -> tuple[int, float, int]:
-    """Validate a prediction algorithm's name, lam and trace kind.
+    """Validate a prediction algorithm's name, lam and trace kind (``rules.check_algorithm``).
 
     Returns:
         ``(algorithm code, lam as float (0 when unused), trace kind code)``.
     """
-    if algorithm not in ALGORITHMS:
-        raise ValueError(f"algorithm must be one of {sorted(ALGORITHMS)!r}, got {algorithm!r}")
-    kind = check_trace(trace)
-    if algorithm == "td_lambda":
-        if lam is None:
-            raise ValueError("lam is required for 'td_lambda': a number in [0, 1]")
-        return ALGORITHMS[algorithm], check_in_range("lam", lam, 0.0, 1.0), kind
-    if lam is not None:
-        raise ValueError(
-            f"lam is used only by the lambda algorithms, not by {algorithm!r}; leave it None"
-        )
-    return ALGORITHMS[algorithm], 0.0, kind
+    return check_algorithm(algorithm, ALGORITHMS, ("td_lambda",), lam, trace)

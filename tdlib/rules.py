@@ -19,6 +19,7 @@ import numpy as np
 from numba.extending import register_jitable
 
 from tdlib.policies import epsilon_greedy_probability, max_value
+from tdlib.validation import check_in_range
 
 # Trace kinds, as integers for the compiled loops.
 ACCUMULATING, REPLACING, DUTCH = 0, 1, 2
@@ -30,6 +31,39 @@ def check_trace(trace: str) -> int:
     if trace not in TRACE_KINDS:
         raise ValueError(f"trace must be one of {sorted(TRACE_KINDS)!r}, got {trace!r}")
     return TRACE_KINDS[trace]
+
+
+def check_algorithm(
+    algorithm: str,
+    codes: dict[str, int],
+    lambda_algorithms: tuple[str, ...],
+    lam: float | None,
+    trace: str,
+) -> tuple[int, float, int]:
+    """Validate an algorithm's name among ``codes``, its lam and its trace kind.
+
+    Args:
+        algorithm: the name the learner passed.
+        codes: name -> integer code of the family's algorithms.
+        lambda_algorithms: the names that need ``lam``; the others must leave it None.
+        lam: trace decay, in [0, 1] where needed.
+        trace: the trace kind's name.
+
+    Returns:
+        ``(algorithm code, lam as float (0 when unused), trace kind code)``.
+    """
+    if algorithm not in codes:
+        raise ValueError(f"algorithm must be one of {list(codes)!r}, got {algorithm!r}")
+    kind = check_trace(trace)
+    if algorithm in lambda_algorithms:
+        if lam is None:
+            raise ValueError(f"lam is required for {algorithm!r}: a number in [0, 1]")
+        return codes[algorithm], check_in_range("lam", lam, 0.0, 1.0), kind
+    if lam is not None:
+        raise ValueError(
+            f"lam is used only by the lambda algorithms, not by {algorithm!r}; leave it None"
+        )
+    return codes[algorithm], 0.0, kind
 
 
 @register_jitable
