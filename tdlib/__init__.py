@@ -1,0 +1,9 @@
+"""tdlib: the package behind the interactive course on Temporal-Difference learning.
+
+Rooms, each importing only from those before it in this list (and ``validation``):
+``worlds`` (grid worlds), ``dp`` (exact references), ``policies`` (acting), ``rules``
+(one function per update rule), ``prediction`` and ``control`` (episode loops),
+``experiments`` (fast seeded multi-run engine), ``plotting`` (matplotlib) and
+``widgets`` (ipywidgets). ``bench`` and ``site`` are the ``make bench`` and ``make html``
+tools.
+"""
