@@ -267,7 +267,7 @@ def control_episodes(
     """
     n_actions = Q.shape[1]
     for episode in range(first, last):
-        start = starts[0] if starts.shape[0] == 1 else exploring_start(starts, rng)
+        start = exploring_start(starts, rng)
         first_action = uniform_index(n_actions, rng) if random_first_action else -1
         rate = epsilon if epsilon_halflife <= 0.0 else epsilon / (1.0 + episode / epsilon_halflife)
         total, length, finite = control_episode(
@@ -359,8 +359,7 @@ def record_episode(
         raise ValueError(f"Q must have shape ({env.n_states}, {env.n_actions}), got {Q.shape}")
     use_behaviour = behaviour is not None
     mu = np.asarray(behaviour if use_behaviour else np.zeros(env.n_states), dtype=np.int64)
-    starts = env.nonterminal_states if exploring_starts else np.array([env.start_state])
-    start = starts[0] if starts.shape[0] == 1 else exploring_start(starts, rng)
+    start = exploring_start(env.start_candidates(exploring_starts), rng)
     first_action = uniform_index(env.n_actions, rng) if exploring_starts else -1
     log = np.zeros((max_steps, LOG_FIELDS))
     traced = algorithm in LAMBDA_ALGORITHMS

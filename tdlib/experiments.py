@@ -83,9 +83,13 @@ class Result:
     @property
     def record_episodes(self) -> np.ndarray:
         """Episode number of each history record, shape ``(n_records,)``: 0, k, 2k, ..."""
+        return np.arange(self.kept_history().shape[1]) * self.record_every
+
+    def kept_history(self) -> np.ndarray:
+        """``history``, or a ValueError saying how to keep one."""
         if self.history is None:
             raise ValueError("this run kept no history; pass record_every=k to run()")
-        return np.arange(self.history.shape[1]) * self.record_every
+        return self.history
 
 
 def _cache_dir() -> str:
@@ -314,11 +318,7 @@ def _prepare(algorithm: str, env, **kw) -> dict[str, Any]:
     history = np.zeros((runs, n_records, *table_shape))
     if n_records:
         history[:, 0] = values
-    starts = (
-        env.nonterminal_states
-        if kw["exploring_starts"]
-        else np.array([env.start_state], dtype=np.int64)
-    )
+    starts = env.start_candidates(bool(kw["exploring_starts"]))
     params = {
         "algorithm": algorithm,
         "episodes": episodes,
@@ -356,7 +356,7 @@ def _prepare(algorithm: str, env, **kw) -> dict[str, Any]:
         "traces": np.zeros((runs, *table_shape)),
         "returns": np.zeros((runs, episodes), dtype=np.float32),
         "lengths": np.zeros((runs, episodes), dtype=np.int32),
-        "starts": starts.astype(np.int64),
+        "starts": starts,
         "env": env,
         "params": params,
         "probs": probs if family == "prediction" else None,
@@ -548,9 +548,7 @@ def rms_error(
         Shape ``(runs, n_records)``.
     """
     if isinstance(result_or_history, Result):
-        history = result_or_history.history
-        if history is None:
-            raise ValueError("this run kept no history; pass record_every=k to run()")
+        history = result_or_history.kept_history()
         mask = result_or_history.env.nonterminal if mask is None else mask
     else:
         history = np.asarray(result_or_history)
@@ -592,10 +590,8 @@ def mean_band(
 
 def _history_of(result_or_history, nonterminal, record_every):
     if isinstance(result_or_history, Result):
-        if result_or_history.history is None:
-            raise ValueError("this run kept no history; pass record_every=k to run()")
         return (
-            result_or_history.history,
+            result_or_history.kept_history(),
             result_or_history.env.nonterminal,
             result_or_history.record_every,
         )

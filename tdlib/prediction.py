@@ -298,7 +298,7 @@ def prediction_episodes(
         The first episode after which U held inf or NaN, or -1.
     """
     for episode in range(first, last):
-        start = starts[0] if starts.shape[0] == 1 else exploring_start(starts, rng)
+        start = exploring_start(starts, rng)
         length, terminated = sample_into(
             outcome_prob,
             outcome_next,

@@ -167,6 +167,13 @@ class GridWorld:
         """Mask of the states an episode can be in: neither terminal nor blocked."""
         return ~self.terminal & ~self.blocked
 
+    def start_candidates(self, exploring_starts: bool) -> np.ndarray:
+        """The states an episode may start in: all non-terminal states with exploring
+        starts, else the map's ``S``; int64, for ``exploring_start`` and the engine."""
+        if exploring_starts:
+            return self.nonterminal_states
+        return np.array([self.start_state], dtype=np.int64)
+
     @property
     def blocked(self) -> np.ndarray:
         """Mask of the cells the agent is never in: the obstacle and cliff cells."""
@@ -413,8 +420,10 @@ def uniform_index(n: int, rng: np.random.Generator) -> int:
 
 @register_jitable
 def exploring_start(candidates: np.ndarray, rng: np.random.Generator) -> int:
-    """A start state drawn uniformly from ``candidates`` (``env.nonterminal_states``, the
-    states an episode can start in); one draw from ``rng``."""
+    """A start state drawn uniformly from ``candidates`` (``env.start_candidates(...)``);
+    one draw from ``rng``, none when there is a single candidate (a fixed start)."""
+    if candidates.shape[0] == 1:
+        return candidates[0]
     return candidates[uniform_index(candidates.shape[0], rng)]
 
 
