@@ -144,7 +144,7 @@ def run(
     policy: np.ndarray | None = None,
     behaviour: np.ndarray | None = None,
     exploring_starts: bool = False,
-    init: float = 0.0,
+    init: float | np.ndarray = 0.0,
     max_steps: int = 1000,
     record_every: int | None = None,
     compiled: bool = True,
@@ -176,7 +176,12 @@ def run(
             follows it with epsilon exploration instead of acting on its own Q.
         exploring_starts: draw each episode's first state uniformly among non-terminal
             states and, for control, its first action uniformly.
-        init: initial value of every non-terminal entry (terminals stay 0).
+        init: initial value of every non-terminal entry (terminals stay 0); or a table to
+            continue from, such as an earlier ``Result.values``: shape ``(n_states,)``
+            (prediction) or ``(n_states, n_actions)`` (control) for every run, or that
+            shape with a leading ``runs`` axis, one table per run. Terminal entries must
+            be 0. To continue a run, pass a new ``seed`` as well, or the new episodes
+            replay the first ones' random draws.
         max_steps: cap on each episode's length (the post uses 1000).
         record_every: keep the values every k episodes in ``history``.
         compiled: False runs the same loops uncompiled (slow; for tests and reading).
@@ -261,6 +266,38 @@ def run(
     )
 
 
+def initial_values(env, init, runs: int, table_shape: tuple[int, ...]) -> np.ndarray:
+    """The tables the runs start from, shape ``(runs, *table_shape)``, from ``run``'s ``init``.
+
+    Args:
+        env: the world; its terminal states' entries are 0.
+        init: a number for every non-terminal entry, or a table of shape ``table_shape``
+            (the same for every run) or ``(runs, *table_shape)`` (one per run).
+        runs: number of runs.
+        table_shape: ``(n_states,)`` or ``(n_states, n_actions)``.
+
+    Raises:
+        ValueError: for a number outside [-1e9, 1e9], a table of another shape, a
+            non-finite entry or a non-zero terminal entry.
+    """
+    values = np.zeros((runs, *table_shape))
+    if np.ndim(init) == 0:
+        values[:, env.nonterminal] = check_in_range("init", init, -1e9, 1e9)
+        return values
+    table = np.asarray(init, dtype=float)
+    if table.shape not in (table_shape, (runs, *table_shape)):
+        raise ValueError(
+            f"init must be a number or a table of shape {table_shape} or {(runs, *table_shape)} "
+            f"(for example an earlier Result.values), got shape {table.shape}"
+        )
+    if not np.isfinite(table).all():
+        raise ValueError("init must be finite everywhere; the table holds inf or NaN")
+    if table.reshape(-1, *table_shape)[:, env.terminal].any():
+        raise ValueError("init must be 0 at the terminal states, which are never updated")
+    values[:] = table
+    return values
+
+
 def _prepare(algorithm: str, env, **kw) -> dict[str, Any]:
     """Validate ``run``'s arguments and allocate every array the loops write."""
     if algorithm not in ALGORITHMS:
@@ -278,7 +315,6 @@ def _prepare(algorithm: str, env, **kw) -> dict[str, Any]:
         halflife = check_in_range(
             "epsilon_halflife", halflife, 0.0, np.inf, low_open=True, high_open=True
         )
-    init = check_in_range("init", kw["init"], -1e9, 1e9)
     family = "prediction" if algorithm in PREDICTION_ALGORITHMS else "control"
     lam, trace = kw["lam"], kw["trace"]
     if family == "prediction":
@@ -312,8 +348,8 @@ def _prepare(algorithm: str, env, **kw) -> dict[str, Any]:
     sequence = np.random.SeedSequence(kw["seed"])
     rngs = [np.random.default_rng(child) for child in sequence.spawn(runs)]
     table_shape = (env.n_states,) if family == "prediction" else (env.n_states, env.n_actions)
-    values = np.zeros((runs, *table_shape))
-    values[:, env.nonterminal] = init
+    values = initial_values(env, kw["init"], runs, table_shape)
+    init = float(kw["init"]) if np.ndim(kw["init"]) == 0 else values.copy()
     n_records = episodes // record_every + 1 if record_every else 0
     history = np.zeros((runs, n_records, *table_shape))
     if n_records:

@@ -84,6 +84,20 @@ def test_result_shapes_and_bookkeeping(env):
     np.testing.assert_allclose(np.abs(finals), 1.0, atol=1e-5)
 
 
+@pytest.mark.parametrize("algorithm", ["td0", "q_learning"])
+def test_init_table_continues_from_an_earlier_result(env, algorithm):
+    kw = arguments(env, algorithm, episodes=150, runs=3, seed=5)
+    constant = run(algorithm, env, init=0.25, **kw)
+    table = np.zeros(constant.values.shape[1:])
+    table[env.nonterminal] = 0.25
+    assert_same(constant, run(algorithm, env, init=table, **kw))  # one table for every run
+    later = run(algorithm, env, init=constant.values, **{**kw, "seed": 6})  # one table per run
+    from_first = run(algorithm, env, init=constant.values[0], **{**kw, "seed": 6})
+    np.testing.assert_array_equal(later.values[0], from_first.values[0])
+    assert not np.array_equal(later.values[1], from_first.values[1])  # run 1 went on from its own
+    assert later.params["init"].shape == constant.values.shape
+
+
 def test_td_lambda_with_lam_0_is_td0(env):
     kw = arguments(env, "td0", episodes=300, runs=2, record_every=50)
     assert_same(run("td0", env, **kw), run("td_lambda", env, lam=0.0, **kw))
@@ -232,6 +246,11 @@ def test_rms_error_and_mean_band():
         ("sarsa", {"alpha": 1.5}, r"alpha must be in \(0, 1\]"),
         ("sarsa", {"trace": "dutch"}, "trace is used only by the lambda algorithms"),
         ("sarsa_lambda", {"lam": 0.5, "trace": "dutchy"}, "trace must be one of"),
+        ("td0", {"init": 2e9}, r"init must be in \[-1e\+09, 1e\+09\]"),
+        ("td0", {"init": np.zeros(5)}, r"init must be a number or a table of shape \(12,\)"),
+        ("sarsa", {"init": np.zeros(12)}, r"table of shape \(12, 4\).*got shape \(12,\)"),
+        ("td0", {"init": np.full(12, np.nan)}, "init must be finite"),
+        ("td0", {"init": np.ones(12)}, "init must be 0 at the terminal states"),
     ],
 )
 def test_bad_arguments_raise(env, algorithm, kwargs, message):
