@@ -6,7 +6,12 @@ from pathlib import Path
 import nbformat
 import pytest
 
-NOTEBOOKS = sorted((Path(__file__).parent.parent / "notebooks").glob("*.ipynb"))
+FOLDER = Path(__file__).parent.parent / "notebooks"
+NOTEBOOKS = sorted(  # the course and its solutions, not JupyterLab's .ipynb_checkpoints
+    p
+    for p in FOLDER.rglob("*.ipynb")
+    if not any(part.startswith(".") for part in p.relative_to(FOLDER).parts)
+)
 CHECK_MARK = "# NBVAL_CHECK_OUTPUT"
 
 
