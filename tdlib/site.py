@@ -2,14 +2,16 @@
 
 Executes every notebook in a fresh kernel, in course order, and writes one page per
 notebook with its outputs and the widgets' state embedded (figures are PNGs in the page;
-widgets render from their saved state, without a kernel), plus an index page. For
-handouts and a course web page.
+widgets render from their saved state, without a kernel), plus an index page. The worked
+solutions (``notebooks/solutions/``) go to ``solutions/`` beside the pages, unless
+``--no-solutions`` asks for a students' edition. For handouts and a course web page.
 """
 
 from __future__ import annotations
 
 import argparse
 import html
+import re
 from pathlib import Path
 
 import nbformat
@@ -18,6 +20,7 @@ from nbconvert import HTMLExporter
 
 ROOT = Path(__file__).resolve().parent.parent
 NOTEBOOKS = ROOT / "notebooks"
+SOLUTIONS = NOTEBOOKS / "solutions"
 
 
 def title_of(nb) -> str:
@@ -40,19 +43,41 @@ def build_page(path: Path, out: Path, timeout: int = 600) -> str:
         resources={"metadata": {"path": str(path.parent)}},
     ).execute()
     body, _ = HTMLExporter(template_name="lab").from_notebook_node(nb)
-    (out / f"{path.stem}.html").write_text(body)
+    (out / f"{path.stem}.html").write_text(local_links_to_pages(body))
     return title_of(nb)
 
 
-def build_site(out: Path) -> list[Path]:
-    """Build every page and the index into ``out``; returns the pages written."""
+def local_links_to_pages(body: str) -> str:
+    """Point links between the notebooks (``href="solutions/x.ipynb"``, ``"../x.ipynb"``) at
+    their pages (``.html``); links to other sites are left alone."""
+    return re.sub(r'href="(?![a-z]+://)([^"#]*)\.ipynb(#[^"]*)?"', r'href="\1.html\2"', body)
+
+
+def build_site(out: Path, solutions: bool = True) -> list[Path]:
+    """Build every page and the index into ``out`` (the solutions into ``out/solutions``
+    unless ``solutions`` is False); returns the pages written, in the index's order."""
     out.mkdir(parents=True, exist_ok=True)
     entries = []
     for path in sorted(NOTEBOOKS.glob("*.ipynb")):
         entries.append((path.stem, build_page(path, out)))
         print(f"built {path.stem}.html", flush=True)
+    solved = []
+    if solutions:
+        (out / "solutions").mkdir(exist_ok=True)
+        for path in sorted(SOLUTIONS.glob("*.ipynb")):
+            solved.append((f"solutions/{path.stem}", build_page(path, out / "solutions")))
+            print(f"built solutions/{path.stem}.html", flush=True)
     items = "\n".join(
         f'<li><a href="{stem}.html">{html.escape(title)}</a></li>' for stem, title in entries
+    )
+    solution_items = "\n".join(
+        f'<li><a href="{stem}.html">{html.escape(title)}</a></li>' for stem, title in solved
+    )
+    solution_section = (
+        "<h2>Worked solutions</h2><p>Every exercise, answered with measured numbers. Try "
+        f"the exercises first.</p><ul>\n{solution_items}\n</ul>"
+        if solved
+        else ""
     )
     (out / "index.html").write_text(
         "<!DOCTYPE html>\n<html><head><meta charset='utf-8'>"
@@ -62,9 +87,9 @@ def build_site(out: Path) -> list[Path]:
         "<body><h1>Temporal-Difference learning, by doing it</h1>"
         "<p>The course's notebooks, executed, with their figures. To step through the updates "
         "and turn the knobs yourself, run them in JupyterLab (<code>make lab</code>).</p>"
-        f"<ol>\n{items}\n</ol></body></html>\n"
+        f"<ul>\n{items}\n</ul>{solution_section}</body></html>\n"
     )
-    return [out / f"{stem}.html" for stem, _ in entries]
+    return [out / f"{stem}.html" for stem, _ in entries + solved]
 
 
 def main() -> None:
@@ -72,7 +97,13 @@ def main() -> None:
     parser.add_argument(
         "folder", nargs="?", default=str(ROOT / "site"), help="where to write (default site/)"
     )
-    build_site(Path(parser.parse_args().folder))
+    parser.add_argument(
+        "--no-solutions",
+        action="store_true",
+        help="leave out the worked solutions (an edition to hand to students)",
+    )
+    args = parser.parse_args()
+    build_site(Path(args.folder), solutions=not args.no_solutions)
 
 
 if __name__ == "__main__":

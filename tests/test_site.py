@@ -1,5 +1,5 @@
-"""``make html``: the static edition has a page per notebook, in order, with the numbers
-its check cells print."""
+"""``make html``: the static edition has a page per notebook and per solution notebook, in
+order, with the numbers their check cells print, and links between them that work."""
 
 import html
 import re
@@ -8,9 +8,13 @@ from pathlib import Path
 import nbformat
 import pytest
 
+from tdlib import site as site_module
 from tdlib.site import build_site
 
-NOTEBOOKS = sorted((Path(__file__).parent.parent / "notebooks").glob("*.ipynb"))
+FOLDER = Path(__file__).parent.parent / "notebooks"
+NOTEBOOKS = sorted(FOLDER.glob("*.ipynb"))
+SOLUTIONS = sorted((FOLDER / "solutions").glob("*.ipynb"))
+PAGES = [(p, p.stem) for p in NOTEBOOKS] + [(p, f"solutions/{p.stem}") for p in SOLUTIONS]
 
 
 @pytest.fixture(scope="module")
@@ -30,19 +34,39 @@ def check_outputs(path: Path) -> list[str]:
     ]
 
 
-def test_index_lists_the_course_in_order(site):
+def test_index_lists_the_course_then_the_solutions_in_order(site):
     index = (site / "index.html").read_text()
     links = re.findall(r'href="([^"]+)\.html"', index)
-    assert links == [p.stem for p in NOTEBOOKS]
+    assert links == [page for _, page in PAGES]
+    assert len(SOLUTIONS) == len(NOTEBOOKS)
 
 
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
-def test_each_page_shows_its_check_numbers(site, path):
-    page = (site / f"{path.stem}.html").read_text()
+@pytest.mark.parametrize(("path", "name"), PAGES, ids=[name for _, name in PAGES])
+def test_each_page_shows_its_check_numbers_and_links_to_pages(site, path, name):
+    page = (site / f"{name}.html").read_text()
     text = html.unescape(re.sub(r"<[^>]+>", "", page))
     for output in check_outputs(path):
         for line in output.strip().splitlines():
             assert line.strip() in text, f"{path.stem}: {line!r} not on the page"
-    assert "data:image/png;base64" in page  # the figures are in the page
+    if re.search(r"plt\.|plot_\w+\(", path.read_text()):
+        assert "data:image/png;base64" in page  # the figures are in the page
     if "from tdlib.widgets import" in path.read_text():
         assert "application/vnd.jupyter.widget-state+json" in page
+    links = re.findall(r'href="(?![a-z]+://)([^"#]+)', page)
+    assert not [link for link in links if link.endswith(".ipynb")]
+    for link in links:
+        if link.endswith(".html"):
+            assert (site / name).parent.joinpath(link).resolve().exists(), link
+
+
+def test_a_students_edition_leaves_the_solutions_out(tmp_path, monkeypatch):
+    built = []  # executing the notebooks is test_each_page's job; here only what is built
+
+    def build_page(path, out):
+        built.append(path)
+        return path.stem
+
+    monkeypatch.setattr(site_module, "build_page", build_page)
+    pages = site_module.build_site(tmp_path, solutions=False)
+    assert built == NOTEBOOKS and pages == [tmp_path / f"{p.stem}.html" for p in NOTEBOOKS]
+    assert "solutions" not in (tmp_path / "index.html").read_text()

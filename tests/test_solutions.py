@@ -8,6 +8,8 @@ from pathlib import Path
 import nbformat
 import pytest
 
+from tdlib.site import title_of
+
 NOTEBOOKS = sorted((Path(__file__).parent.parent / "notebooks").glob("*.ipynb"))
 SOLUTIONS = NOTEBOOKS[0].parent / "solutions"
 
@@ -24,14 +26,19 @@ def exercises_of(nb) -> list[str]:
     return [words(item) for item in items]
 
 
+def exercise_heading(cell) -> int | None:
+    """k if the cell is the markdown heading '## Exercise k', else None."""
+    match = re.match(r"## Exercise (\d+)", cell.source) if cell.cell_type == "markdown" else None
+    return int(match.group(1)) if match else None
+
+
 def solved_exercises(nb) -> list[tuple[int, str]]:
     """(k, quoted text) for each '## Exercise k' of a solution notebook."""
     found = []
     for cell in nb.cells:
-        heading = re.match(r"## Exercise (\d+)", cell.source) if cell.cell_type == "markdown" else None
-        if heading:
+        if exercise_heading(cell) is not None:
             quote = [line[1:].strip() for line in cell.source.splitlines() if line.startswith(">")]
-            found.append((int(heading.group(1)), words(" ".join(quote))))
+            found.append((exercise_heading(cell), words(" ".join(quote))))
     return found
 
 
@@ -51,7 +58,7 @@ def test_solutions_quote_every_exercise_in_order(notebook):
     solved = solved_exercises(nbformat.read(solution_path(notebook), as_version=4))
     assert len(asked) >= 2
     assert [k for k, _ in solved] == list(range(1, len(asked) + 1))
-    for (k, quote), question in zip(solved, asked):
+    for (k, quote), question in zip(solved, asked, strict=True):
         assert quote == question, f"exercise {k} of {notebook.name} is quoted differently"
 
 
@@ -68,12 +75,11 @@ def test_every_solution_checks_its_answer(notebook):
     nb = nbformat.read(solution_path(notebook), as_version=4)
     asserts, current = {}, None
     for cell in nb.cells:
-        heading = re.match(r"## Exercise (\d+)", cell.source) if cell.cell_type == "markdown" else None
-        if heading:
-            current = int(heading.group(1))
+        if exercise_heading(cell) is not None:
+            current = exercise_heading(cell)
             asserts[current] = 0
         elif cell.cell_type == "code" and current is not None:
             asserts[current] += len(re.findall(r"^\s*assert ", cell.source, flags=re.M))
     assert asserts and all(n > 0 for n in asserts.values()), asserts
-    back_link = f"](../{notebook.name})"
-    assert back_link in nb.cells[0].source
+    assert f"](../{notebook.name})" in nb.cells[0].source  # links back to the exercises
+    assert title_of(nb) == "Solutions to " + title_of(nbformat.read(notebook, as_version=4))
