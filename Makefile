@@ -14,7 +14,7 @@ test: $(STAMP)
 	$(BIN)/python -m pytest
 
 html: $(STAMP)
-	$(BIN)/python -m tdlib.site site
+	$(BIN)/python -m tdlib.site site $(if $(filter no,$(SOLUTIONS)),--no-solutions)
 
 present: $(STAMP)
 	@test -n "$(NB)" || { echo "usage: make present NB=01"; exit 2; }
