@@ -17,7 +17,6 @@ from matplotlib.figure import Figure
 
 from tdlib.control import record_episode
 from tdlib.plotting import GridView, QView
-from tdlib.policies import epsilon_greedy_probabilities
 from tdlib.prediction import Episode, learn_episode
 from tdlib.rules import Update
 from tdlib.validation import check_alpha, check_gamma
@@ -370,26 +369,37 @@ def _pair_name(env, state: int, action: int) -> str:
     return f"Q({_cell_name(env, state)},{ACTION_NAMES[action]})"
 
 
-def control_arithmetic(
-    env, update: Update, algorithm: str, alpha: float, gamma: float, bootstrap: float
-) -> str:
+def bootstrapped_term(update: Update, gamma: float) -> float | None:
+    """The value of the target's bootstrapped term (``Q(s',a')``, the expectation or the max),
+    read back from the target the rule computed: ``(target - r) / gamma``.
+
+    Returns 0.0 after a terminal, None when ``gamma`` is 0 (the term then counts for nothing
+    and its value cannot be read back).
+    """
+    if update.terminated:
+        return 0.0
+    if gamma == 0:
+        return None
+    return (update.target - update.reward) / gamma
+
+
+def control_arithmetic(env, update: Update, algorithm: str, alpha: float, gamma: float) -> str:
     """A SARSA, Expected SARSA or Q-learning update written out with its numbers.
 
-    ``Q((1,1),UP) <- 0.0 + 0.5 * (-0.04 + 0.9 * Q((1,2),RIGHT) - 0.0) = -0.02`` where the
-    bootstrapped term reads, by algorithm, ``Q(s',a')``, ``sum_a pi(a|s') Q(s',a)`` or
-    ``max_a Q(s',a)``, followed by its value.
-
-    Args:
-        bootstrap: the value of that term when the update was made (0 after a terminal).
+    ``Q((1,1),UP) <- 0.0 + 0.5 * (-0.04 + 0.9 * Q((1,2),RIGHT)=0.0 - 0.0) = -0.02`` where the
+    bootstrapped term reads, by algorithm, ``Q(s',a')``, ``E_pi[Q(s',a)]`` or
+    ``max_a Q(s',a)``, followed by its value when the update was made.
     """
+    bootstrap = bootstrapped_term(update, gamma)
+    value = "" if bootstrap is None else f"={_term(bootstrap)}"
     if update.terminated:
         term = "0.0 (terminal)"
     elif algorithm == "sarsa":
-        term = f"{_pair_name(env, update.next_state, update.next_action)}={_term(bootstrap)}"
+        term = f"{_pair_name(env, update.next_state, update.next_action)}{value}"
     elif algorithm == "expected_sarsa":
-        term = f"E_pi[Q({_cell_name(env, update.next_state)},a)]={_term(bootstrap)}"
+        term = f"E_pi[Q({_cell_name(env, update.next_state)},a)]{value}"
     else:
-        term = f"max_a Q({_cell_name(env, update.next_state)},a)={_term(bootstrap)}"
+        term = f"max_a Q({_cell_name(env, update.next_state)},a){value}"
     return (
         f"{_pair_name(env, update.state, update.action)} <- {format_number(update.old_value)} + "
         f"{format_number(alpha)} * ({format_number(update.reward)} + "
@@ -511,12 +521,7 @@ class ControlStepThrough(StepThrough):
             update = self.updates[k - 1]
             self.view.update(self.values[k], highlight=update.state, action=update.action)
             line = control_arithmetic(
-                env,
-                update,
-                self.algorithm,
-                self.alpha_slider.value,
-                self.gamma,
-                self._next_term(update, self.values[k - 1]),
+                env, update, self.algorithm, self.alpha_slider.value, self.gamma
             )
             self.arithmetic.value = (
                 f"<code style='font-size:110%'>{html.escape(line)}</code><br>"
@@ -525,18 +530,6 @@ class ControlStepThrough(StepThrough):
         self._title.set_text(title)
         self.status.value = self._history_html(k)
         render(self.figure, self.image)
-
-    def _next_term(self, update: Update, Q_before: np.ndarray) -> float:
-        """The bootstrapped term's value, read off the table as it was before the update."""
-        if update.terminated:
-            return 0.0
-        s = update.next_state
-        if self.algorithm == "sarsa":
-            return float(Q_before[s, update.next_action])
-        if self.algorithm == "q_learning":
-            return float(Q_before[s].max())
-        probs = epsilon_greedy_probabilities(Q_before, s, self.epsilon_slider.value)
-        return float(probs @ Q_before[s])
 
     def _tuple_html(self, update: Update, k: int) -> str:
         env = self.env

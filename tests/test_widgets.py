@@ -177,3 +177,35 @@ def test_control_step_through_sarsa_and_q_learning():
     assert "0.1 * (-0.04" in shown(q)
     with pytest.raises(ValueError, match="algorithm must be"):
         ControlStepThrough(env, algorithm="sarsa_lambda")
+
+
+@pytest.mark.parametrize("algorithm", ["sarsa", "expected_sarsa", "q_learning"])
+def test_control_arithmetic_shows_each_targets_bootstrapped_term(algorithm):
+    """The term's value in the arithmetic is read back from the rule's target; compare it
+    with the term computed here from Q before each update."""
+    from tdlib.policies import epsilon_greedy_probabilities
+    from tdlib.widgets import ControlStepThrough, bootstrapped_term, control_arithmetic
+
+    env = cleaning_robot()
+    stepper = ControlStepThrough(env, algorithm=algorithm, alpha=0.5, gamma=0.9, epsilon=0.3)
+    checked = 0
+    for _ in range(4):
+        for k, update in enumerate(stepper.updates, start=1):
+            Q, s = stepper.values[k - 1], update.next_state
+            if update.terminated:
+                expected = 0.0
+            elif algorithm == "sarsa":
+                expected = Q[s, update.next_action]
+            elif algorithm == "q_learning":
+                expected = Q[s].max()
+            else:
+                expected = epsilon_greedy_probabilities(Q, s, 0.3) @ Q[s]
+            assert bootstrapped_term(update, 0.9) == pytest.approx(expected, abs=1e-12)
+            checked += not update.terminated
+        stepper.next_button.click()
+    assert checked > 10
+    # With gamma = 0 the term counts for nothing and is shown without a value.
+    first = stepper.updates[0]
+    assert not first.terminated and bootstrapped_term(first, 0.0) is None
+    term = control_arithmetic(env, first, algorithm, 0.5, 0.0).split(" + 0.0 * ")[1].split(" - ")[0]
+    assert term.startswith(("Q(", "E_pi[Q(", "max_a Q(")) and "=" not in term
