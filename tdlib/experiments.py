@@ -179,8 +179,8 @@ def run(
         init: initial value of every non-terminal entry (terminals stay 0); or a table to
             continue from, such as an earlier ``Result.values``: shape ``(n_states,)``
             (prediction) or ``(n_states, n_actions)`` (control) for every run, or that
-            shape with a leading ``runs`` axis, one table per run. Terminal entries must
-            be 0. To continue a run, pass a new ``seed`` as well, or the new episodes
+            shape with a leading ``runs`` axis, one table per run. Entries at terminal
+            and blocked states must be 0. To continue a run, pass a new ``seed`` as well, or the new episodes
             replay the first ones' random draws.
         max_steps: cap on each episode's length (the post uses 1000).
         record_every: keep the values every k episodes in ``history``.
@@ -270,7 +270,7 @@ def initial_values(env, init, runs: int, table_shape: tuple[int, ...]) -> np.nda
     """The tables the runs start from, shape ``(runs, *table_shape)``, from ``run``'s ``init``.
 
     Args:
-        env: the world; its terminal states' entries are 0.
+        env: the world; its terminal and blocked states' entries are 0.
         init: a number for every non-terminal entry, or a table of shape ``table_shape``
             (the same for every run) or ``(runs, *table_shape)`` (one per run).
         runs: number of runs.
@@ -278,7 +278,7 @@ def initial_values(env, init, runs: int, table_shape: tuple[int, ...]) -> np.nda
 
     Raises:
         ValueError: for a number outside [-1e9, 1e9], a table of another shape, a
-            non-finite entry or a non-zero terminal entry.
+            non-finite entry or a non-zero entry at a terminal or blocked state.
     """
     values = np.zeros((runs, *table_shape))
     if np.ndim(init) == 0:
@@ -292,8 +292,11 @@ def initial_values(env, init, runs: int, table_shape: tuple[int, ...]) -> np.nda
         )
     if not np.isfinite(table).all():
         raise ValueError("init must be finite everywhere; the table holds inf or NaN")
-    if table.reshape(-1, *table_shape)[:, env.terminal].any():
-        raise ValueError("init must be 0 at the terminal states, which are never updated")
+    if table.reshape(-1, *table_shape)[:, ~env.nonterminal].any():
+        raise ValueError(
+            "init must be 0 at the terminal and blocked (obstacle, cliff) states, "
+            "which are never updated"
+        )
     values[:] = table
     return values
 

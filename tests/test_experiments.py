@@ -250,7 +250,7 @@ def test_rms_error_and_mean_band():
         ("td0", {"init": np.zeros(5)}, r"init must be a number or a table of shape \(12,\)"),
         ("sarsa", {"init": np.zeros(12)}, r"table of shape \(12, 4\).*got shape \(12,\)"),
         ("td0", {"init": np.full(12, np.nan)}, "init must be finite"),
-        ("td0", {"init": np.ones(12)}, "init must be 0 at the terminal states"),
+        ("td0", {"init": np.ones(12)}, "init must be 0 at the terminal and blocked"),
     ],
 )
 def test_bad_arguments_raise(env, algorithm, kwargs, message):
