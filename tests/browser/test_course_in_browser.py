@@ -98,7 +98,22 @@ def test_notebook_in_the_browser(notebook_page, artifacts, name):
         widgets_area.first.screenshot(
             path=str(artifacts / "screenshots" / f"{Path(name).stem}.png")
         )
+    open_solutions(panel, name)
     assert errors == [], f"browser console errors in {name}: {errors}"
+
+
+def open_solutions(panel, name: str) -> None:
+    """Click the link to the worked solutions under the exercises: their notebook opens in a
+    new tab in front (``panel`` is the front notebook's locator, so it now finds the
+    solutions), headed by their title."""
+    solutions = f"solutions/{Path(name).stem}_solutions.ipynb"
+    panel.locator(f".jp-RenderedMarkdown a:text-is('{solutions}')").first.click()
+    heading = panel.locator(f".jp-RenderedMarkdown h1:has-text('Solutions to {name[:2]} ·')")
+    heading.first.wait_for(timeout=30_000)
+    tab = panel.page.locator(
+        "#jp-main-dock-panel .lm-TabBar-tab.lm-mod-current .lm-TabBar-tabLabel"
+    )
+    assert tab.inner_text() == Path(solutions).name
 
 
 def test_click_to_redraw_median(artifacts, capsys):
