@@ -180,8 +180,8 @@ def run(
             continue from, such as an earlier ``Result.values``: shape ``(n_states,)``
             (prediction) or ``(n_states, n_actions)`` (control) for every run, or that
             shape with a leading ``runs`` axis, one table per run. Entries at terminal
-            and blocked states must be 0. To continue a run, pass a new ``seed`` as well, or the new episodes
-            replay the first ones' random draws.
+            and blocked states must be 0. To continue a run, pass a new ``seed`` as well,
+            or the new episodes replay the first ones' random draws.
         max_steps: cap on each episode's length (the post uses 1000).
         record_every: keep the values every k episodes in ``history``.
         compiled: False runs the same loops uncompiled (slow; for tests and reading).

@@ -33,8 +33,9 @@ def title_of(nb) -> str:
     return "untitled"
 
 
-def build_page(path: Path, out: Path, timeout: int = 600) -> str:
-    """Execute ``path`` in a fresh kernel and write it as HTML into ``out``; returns its title."""
+def build_page(path: Path, out: Path, timeout: int = 600, solutions: bool = True) -> str:
+    """Execute ``path`` in a fresh kernel and write it as HTML into ``out``; returns its title.
+    With ``solutions=False`` the paragraphs that link to the solutions are left out."""
     nb = nbformat.read(path, as_version=4)
     NotebookClient(
         nb,
@@ -43,8 +44,15 @@ def build_page(path: Path, out: Path, timeout: int = 600) -> str:
         resources={"metadata": {"path": str(path.parent)}},
     ).execute()
     body, _ = HTMLExporter(template_name="lab").from_notebook_node(nb)
+    if not solutions:
+        body = without_solution_links(body)
     (out / f"{path.stem}.html").write_text(local_links_to_pages(body))
     return title_of(nb)
+
+
+def without_solution_links(body: str) -> str:
+    """The page without the paragraphs that link into ``solutions/`` (a students' edition)."""
+    return re.sub(r'<p>(?:(?!</p>).)*href="solutions/(?:(?!</p>).)*</p>', "", body, flags=re.S)
 
 
 def local_links_to_pages(body: str) -> str:
@@ -59,7 +67,7 @@ def build_site(out: Path, solutions: bool = True) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     entries = []
     for path in sorted(NOTEBOOKS.glob("*.ipynb")):
-        entries.append((path.stem, build_page(path, out)))
+        entries.append((path.stem, build_page(path, out, solutions=solutions)))
         print(f"built {path.stem}.html", flush=True)
     solved = []
     if solutions:

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import nbformat
 import pytest
+from nbconvert import HTMLExporter
 
 from tdlib import site as site_module
 from tdlib.site import build_site
@@ -62,7 +63,8 @@ def test_each_page_shows_its_check_numbers_and_links_to_pages(site, path, name):
 def test_a_students_edition_leaves_the_solutions_out(tmp_path, monkeypatch):
     built = []  # executing the notebooks is test_each_page's job; here only what is built
 
-    def build_page(path, out):
+    def build_page(path, out, solutions):
+        assert not solutions
         built.append(path)
         return path.stem
 
@@ -70,3 +72,12 @@ def test_a_students_edition_leaves_the_solutions_out(tmp_path, monkeypatch):
     pages = site_module.build_site(tmp_path, solutions=False)
     assert built == NOTEBOOKS and pages == [tmp_path / f"{p.stem}.html" for p in NOTEBOOKS]
     assert "solutions" not in (tmp_path / "index.html").read_text()
+
+
+def test_a_students_edition_has_no_links_to_the_solutions():
+    for path in NOTEBOOKS:
+        body, _ = HTMLExporter(template_name="lab").from_notebook_node(nbformat.read(path, 4))
+        assert 'href="solutions/' in body
+        students = site_module.without_solution_links(body)
+        assert 'href="solutions/' not in students and "Worked solutions" not in students
+        assert '<h2 id="Exercises">' in students and students.count("<p>") == body.count("<p>") - 1
