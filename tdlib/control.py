@@ -21,13 +21,16 @@ from numba.extending import register_jitable
 
 from tdlib.policies import check_epsilon, epsilon_greedy_action, epsilon_soft_action
 from tdlib.rules import (
+    LOG_FIELDS,
     Update,
     check_algorithm,
     expected_sarsa_update,
+    logged_update,
     q_learning_update,
     sarsa_lambda_update,
     sarsa_update,
     watkins_q_lambda_update,
+    write_log,
 )
 from tdlib.validation import check_alpha, check_gamma, check_positive_int
 from tdlib.worlds import exploring_start, sample_transition, uniform_index
@@ -41,21 +44,6 @@ ALGORITHMS = {
     "watkins_q_lambda": WATKINS_Q_LAMBDA,
 }
 LAMBDA_ALGORITHMS = ("sarsa_lambda", "watkins_q_lambda")
-
-# Columns of a control log row.
-(
-    LOG_STATE,
-    LOG_ACTION,
-    LOG_REWARD,
-    LOG_NEXT,
-    LOG_NEXT_ACTION,
-    LOG_TERMINATED,
-    LOG_OLD,
-    LOG_TARGET,
-    LOG_DELTA,
-    LOG_NEW,
-) = range(10)
-LOG_FIELDS = 10
 
 
 @register_jitable
@@ -191,16 +179,20 @@ def control_episode(
         if not chooses_first and not done:
             next_action = behave(Q, next_state, behaviour, use_behaviour, epsilon, rng)
         if log.shape[0] > 0:
-            log[t, LOG_STATE] = state
-            log[t, LOG_ACTION] = action
-            log[t, LOG_REWARD] = reward
-            log[t, LOG_NEXT] = next_state
-            log[t, LOG_NEXT_ACTION] = next_action
-            log[t, LOG_TERMINATED] = done
-            log[t, LOG_OLD] = old
-            log[t, LOG_TARGET] = target
-            log[t, LOG_DELTA] = delta
-            log[t, LOG_NEW] = Q[state, action]
+            write_log(
+                log,
+                t,
+                state,
+                action,
+                reward,
+                next_state,
+                -1 if done else next_action,
+                done,
+                old,
+                target,
+                delta,
+                Q[state, action],
+            )
         if trace_log.shape[0] > 0:
             for s in range(trace.shape[0]):
                 for a in range(trace.shape[1]):
@@ -387,20 +379,7 @@ def record_episode(
         trace_log,
     )
     updates = [
-        Update(
-            k=t + 1,
-            state=int(row[LOG_STATE]),
-            action=int(row[LOG_ACTION]),
-            reward=float(row[LOG_REWARD]),
-            next_state=int(row[LOG_NEXT]),
-            next_action=None if row[LOG_TERMINATED] else int(row[LOG_NEXT_ACTION]),
-            terminated=bool(row[LOG_TERMINATED]),
-            old_value=float(row[LOG_OLD]),
-            target=float(row[LOG_TARGET]),
-            delta=float(row[LOG_DELTA]),
-            new_value=float(row[LOG_NEW]),
-            trace=trace_log[t].copy() if traced else None,
-        )
+        logged_update(t + 1, row, trace_log[t].copy() if traced else None)
         for t, row in enumerate(log[:length])
     ]
     return Q, updates

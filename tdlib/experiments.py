@@ -33,6 +33,7 @@ from tdlib.control import check_control_algorithm
 from tdlib.dp import policy_probabilities
 from tdlib.policies import check_epsilon
 from tdlib.prediction import check_prediction_algorithm
+from tdlib.rules import LOG_FIELDS
 from tdlib.validation import check_alpha, check_gamma, check_in_range, check_positive_int
 
 PREDICTION_ALGORITHMS = tuple(prediction.ALGORITHMS)
@@ -423,7 +424,7 @@ def _kernel_args(setup: dict[str, Any], i: int, first: int, last: int) -> tuple:
             np.zeros(max_steps + 1, dtype=np.int64),
             np.zeros(max_steps, dtype=np.int64),
             np.zeros(max_steps),
-            np.zeros((0, prediction.LOG_FIELDS)),
+            np.zeros((0, LOG_FIELDS)),
             np.zeros((0, *table)),
         )
         return (
@@ -459,7 +460,7 @@ def _kernel_args(setup: dict[str, Any], i: int, first: int, last: int) -> tuple:
         setup["record_every"],
         *state,
         max_steps,
-        np.zeros((0, control.LOG_FIELDS)),
+        np.zeros((0, LOG_FIELDS)),
         np.zeros((0, *table)),
     )
 

@@ -13,14 +13,23 @@ validate their input and build ``Update`` records.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numba.extending import register_jitable
 
 from tdlib.dp import policy_probabilities
 from tdlib.policies import sample_action
-from tdlib.rules import Update, check_algorithm, mc_update, td0_update, td_lambda_update
+from tdlib.rules import (
+    LOG_FIELDS,
+    Update,
+    check_algorithm,
+    logged_update,
+    mc_update,
+    td0_update,
+    td_lambda_update,
+    write_log,
+)
 from tdlib.validation import (
     all_finite,
     check_alpha,
@@ -33,8 +42,6 @@ TD0, TD_LAMBDA, MC = 0, 1, 2
 ALGORITHMS = {"td0": TD0, "td_lambda": TD_LAMBDA, "mc": MC}
 
 # Columns of a log row, written by the ``learn_*`` loops; a log with zero rows records nothing.
-LOG_STATE, LOG_REWARD, LOG_NEXT, LOG_TERMINATED, LOG_OLD, LOG_TARGET, LOG_DELTA, LOG_NEW = range(8)
-LOG_FIELDS = 8
 
 
 @dataclass(frozen=True)
@@ -143,7 +150,18 @@ def learn_td0(
         target, delta = td0_update(U, states[t], rewards[t], states[t + 1], done, alpha, gamma)
         if log.shape[0] > 0:
             write_log(
-                log, t, states[t], rewards[t], states[t + 1], done, old, target, delta, U[states[t]]
+                log,
+                t,
+                states[t],
+                -1,
+                rewards[t],
+                states[t + 1],
+                -1,
+                done,
+                old,
+                target,
+                delta,
+                U[states[t]],
             )
 
 
@@ -183,7 +201,18 @@ def learn_td_lambda(
         )
         if log.shape[0] > 0:
             write_log(
-                log, t, states[t], rewards[t], states[t + 1], done, old, target, delta, U[states[t]]
+                log,
+                t,
+                states[t],
+                -1,
+                rewards[t],
+                states[t + 1],
+                -1,
+                done,
+                old,
+                target,
+                delta,
+                U[states[t]],
             )
         if trace_log.shape[0] > 0:
             for s in range(trace.shape[0]):
@@ -219,32 +248,19 @@ def learn_mc(
         if log.shape[0] > 0:
             done = terminated and t == length - 1
             write_log(
-                log, k, states[t], rewards[t], states[t + 1], done, old, ret, delta, U[states[t]]
+                log,
+                k,
+                states[t],
+                -1,
+                rewards[t],
+                states[t + 1],
+                -1,
+                done,
+                old,
+                ret,
+                delta,
+                U[states[t]],
             )
-
-
-@register_jitable
-def write_log(
-    log: np.ndarray,
-    row: int,
-    state: int,
-    reward: float,
-    next_state: int,
-    terminated: bool,
-    old: float,
-    target: float,
-    delta: float,
-    new: float,
-) -> None:
-    """Write one update into row ``row`` of ``log`` (columns ``LOG_*``)."""
-    log[row, LOG_STATE] = state
-    log[row, LOG_REWARD] = reward
-    log[row, LOG_NEXT] = next_state
-    log[row, LOG_TERMINATED] = terminated
-    log[row, LOG_OLD] = old
-    log[row, LOG_TARGET] = target
-    log[row, LOG_DELTA] = delta
-    log[row, LOG_NEW] = new
 
 
 @register_jitable
@@ -456,23 +472,11 @@ def learn_episode(
         learn_mc(U, *args, log)
     updates = []
     for k, row in enumerate(log):
-        t = T - 1 - k if code == MC else k
-        updates.append(
-            Update(
-                k=k + 1,
-                state=int(row[LOG_STATE]),
-                action=None if episode.actions is None else int(episode.actions[t]),
-                reward=float(row[LOG_REWARD]),
-                next_state=int(row[LOG_NEXT]),
-                next_action=None,
-                terminated=bool(row[LOG_TERMINATED]),
-                old_value=float(row[LOG_OLD]),
-                target=float(row[LOG_TARGET]),
-                delta=float(row[LOG_DELTA]),
-                new_value=float(row[LOG_NEW]),
-                trace=traces[k].copy() if code == TD_LAMBDA else None,
-            )
-        )
+        update = logged_update(k + 1, row, traces[k].copy() if code == TD_LAMBDA else None)
+        if episode.actions is not None:  # the loops see states only; the episode has actions
+            t = T - 1 - k if code == MC else k
+            update = replace(update, action=int(episode.actions[t]))
+        updates.append(update)
     return U, updates
 
 

@@ -356,6 +356,75 @@ def _add_traced(table: np.ndarray, trace: np.ndarray, step: float) -> None:
             table[s, a] += step * trace[s, a]
 
 
+# Columns of an update log row: what the episode loops record for walk-throughs (an
+# action column holds -1 where the loop has no action).
+(
+    LOG_STATE,
+    LOG_ACTION,
+    LOG_REWARD,
+    LOG_NEXT,
+    LOG_NEXT_ACTION,
+    LOG_TERMINATED,
+    LOG_OLD,
+    LOG_TARGET,
+    LOG_DELTA,
+    LOG_NEW,
+) = range(10)
+LOG_FIELDS = 10
+
+
+@register_jitable
+def write_log(
+    log: np.ndarray,
+    row: int,
+    state: int,
+    action: int,
+    reward: float,
+    next_state: int,
+    next_action: int,
+    terminated: bool,
+    old: float,
+    target: float,
+    delta: float,
+    new: float,
+) -> None:
+    """Write one update into row ``row`` of ``log``, shape ``(T, LOG_FIELDS)`` (columns
+    ``LOG_*``; -1 for an action the loop does not have)."""
+    log[row, LOG_STATE] = state
+    log[row, LOG_ACTION] = action
+    log[row, LOG_REWARD] = reward
+    log[row, LOG_NEXT] = next_state
+    log[row, LOG_NEXT_ACTION] = next_action
+    log[row, LOG_TERMINATED] = terminated
+    log[row, LOG_OLD] = old
+    log[row, LOG_TARGET] = target
+    log[row, LOG_DELTA] = delta
+    log[row, LOG_NEW] = new
+
+
+def logged_update(k: int, row: np.ndarray, trace: np.ndarray | None = None) -> Update:
+    """The ``Update`` numbered ``k`` from a log row written by ``write_log`` (an action of -1,
+    and the next action after a terminal, become None)."""
+
+    def action_in(column: int) -> int | None:
+        return None if row[column] < 0 else int(row[column])
+
+    return Update(
+        k=k,
+        state=int(row[LOG_STATE]),
+        action=action_in(LOG_ACTION),
+        reward=float(row[LOG_REWARD]),
+        next_state=int(row[LOG_NEXT]),
+        next_action=None if row[LOG_TERMINATED] else action_in(LOG_NEXT_ACTION),
+        terminated=bool(row[LOG_TERMINATED]),
+        old_value=float(row[LOG_OLD]),
+        target=float(row[LOG_TARGET]),
+        delta=float(row[LOG_DELTA]),
+        new_value=float(row[LOG_NEW]),
+        trace=trace,
+    )
+
+
 @dataclass(frozen=True)
 class Update:
     """The record of one application of an update rule, for walk-throughs and widgets.
