@@ -41,9 +41,6 @@ from tdlib.worlds import exploring_start, sample_transition
 TD0, TD_LAMBDA, MC = 0, 1, 2
 ALGORITHMS = {"td0": TD0, "td_lambda": TD_LAMBDA, "mc": MC}
 
-# Columns of a log row, written by the ``learn_*`` loops; a log with zero rows records nothing.
-
-
 @dataclass(frozen=True)
 class Episode:
     """A trajectory ``s_0, r_1, s_1, ..., r_T, s_T``.
