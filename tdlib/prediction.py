@@ -41,6 +41,7 @@ from tdlib.worlds import exploring_start, sample_transition
 TD0, TD_LAMBDA, MC = 0, 1, 2
 ALGORITHMS = {"td0": TD0, "td_lambda": TD_LAMBDA, "mc": MC}
 
+
 @dataclass(frozen=True)
 class Episode:
     """A trajectory ``s_0, r_1, s_1, ..., r_T, s_T``.
