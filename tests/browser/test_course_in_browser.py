@@ -107,13 +107,27 @@ def open_solutions(panel, name: str) -> None:
     new tab in front (``panel`` is the front notebook's locator, so it now finds the
     solutions), headed by their title."""
     solutions = f"solutions/{Path(name).stem}_solutions.ipynb"
-    panel.locator(f".jp-RenderedMarkdown a:text-is('{solutions}')").first.click()
+    click_when_still(panel.locator(f".jp-RenderedMarkdown a:text-is('{solutions}')").first)
+    current_tab = panel.page.locator(
+        "#jp-main-dock-panel .lm-TabBar-tab.lm-mod-current", has_text=Path(solutions).name
+    )
+    current_tab.wait_for(state="attached", timeout=30_000)
     heading = panel.locator(f".jp-RenderedMarkdown h1:has-text('Solutions to {name[:2]} ·')")
     heading.first.wait_for(timeout=30_000)
-    tab = panel.page.locator(
-        "#jp-main-dock-panel .lm-TabBar-tab.lm-mod-current .lm-TabBar-tabLabel"
-    )
-    assert tab.inner_text() == Path(solutions).name
+
+
+def click_when_still(target, seconds: float = 10.0) -> None:
+    """Scroll ``target`` into view and click it once it has stopped moving: JupyterLab lays
+    out the cells near the viewport lazily, so a link far down a long notebook can still
+    move after the scroll, and a click at its old place misses it."""
+    target.scroll_into_view_if_needed()
+    box, deadline = None, time.perf_counter() + seconds
+    while time.perf_counter() < deadline:
+        time.sleep(0.25)
+        previous, box = box, target.bounding_box()
+        if box is not None and box == previous:
+            break
+    target.click()
 
 
 def test_click_to_redraw_median(artifacts, capsys):
