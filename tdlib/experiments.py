@@ -14,10 +14,13 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
 import tempfile
 import threading
 import time
 import warnings
+import weakref
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from concurrent.futures import wait as wait_for
 from dataclasses import dataclass, field
@@ -26,23 +29,38 @@ from typing import Any
 
 import numba
 import numpy as np
+from numba.core.errors import NumbaError
 from tqdm.auto import tqdm
 
 from tdlib import control, prediction
-from tdlib.control import check_control_algorithm
+from tdlib.algorithms import (
+    CONTROL,
+    PREDICTION,
+    Algorithm,
+    Hyper,
+    check_hyper,
+    check_rule,
+    loops_with_rule,
+    names,
+)
 from tdlib.dp import policy_probabilities
-from tdlib.policies import check_epsilon
-from tdlib.prediction import check_prediction_algorithm
-from tdlib.rules import LOG_FIELDS
-from tdlib.validation import check_alpha, check_gamma, check_in_range, check_positive_int
+from tdlib.rules import LOG_FIELDS, Log
+from tdlib.validation import check_in_range, check_positive_int
+from tdlib.worlds import Outcomes, check_world
 
-PREDICTION_ALGORITHMS = tuple(prediction.ALGORITHMS)
-CONTROL_ALGORITHMS = tuple(control.ALGORITHMS)
+PREDICTION_ALGORITHMS = names(PREDICTION)
+CONTROL_ALGORITHMS = names(CONTROL)
 ALGORITHMS = PREDICTION_ALGORITHMS + CONTROL_ALGORITHMS
+# Batch updating keeps every transition; beyond this many, say so instead of allocating.
+BATCH_CAPACITY = 20_000_000
 
 
 class DivergenceError(FloatingPointError):
     """The values became inf or NaN (usually: alpha far too large)."""
+
+
+class RuleNotice(UserWarning):
+    """What happens to a learner's rule: compiled (and how long it took), or not."""
 
 
 @dataclass
@@ -52,7 +70,7 @@ class Result:
     Attributes:
         algorithm: the algorithm's name.
         values: final U, shape ``(runs, n_states)`` (prediction), or Q, shape
-            ``(runs, n_states, n_actions)`` (control).
+            ``(runs, n_states, n_actions)`` (control; Double Q-learning: Q1 + Q2).
         returns: summed reward of each episode, shape ``(runs, episodes)``, float32 (the
             post's heaviest experiment has 70 million episodes); NaN for episodes not run
             (after an interrupt).
@@ -66,6 +84,8 @@ class Result:
         completed: episodes finished per run, shape ``(runs,)``.
         interrupted: whether a keyboard interrupt stopped it early.
         seconds: wall-clock time of the call.
+        tables: Double Q-learning's two tables, shape ``(runs, 2, n_states, n_actions)``;
+            else None.
     """
 
     algorithm: str
@@ -80,6 +100,7 @@ class Result:
     interrupted: bool
     seconds: float
     env: Any = field(repr=False)
+    tables: np.ndarray | None = None
 
     @property
     def record_episodes(self) -> np.ndarray:
@@ -93,12 +114,26 @@ class Result:
         return self.history
 
 
+# The modules whose functions the kernels compile: their source keys the numba cache.
+_KERNEL_MODULES = (
+    "algorithms",
+    "control",
+    "policies",
+    "prediction",
+    "rules",
+    "validation",
+    "worlds",
+)
+
+
 def _cache_dir() -> str:
-    """A numba cache folder keyed by tdlib's source: numba's own cache checks only the
-    timestamp of the file holding the compiled function, not the rules it calls."""
+    """A numba cache folder keyed by the source of the modules the kernels compile
+    (numba's own cache checks only the timestamp of the file holding the compiled
+    function, not the rules it calls); older folders of tdlib's are removed."""
     source = hashlib.sha256()
-    for path in sorted(Path(__file__).parent.glob("*.py")):
-        source.update(path.read_bytes())
+    here = Path(__file__).parent
+    for module in _KERNEL_MODULES:
+        source.update((here / f"{module}.py").read_bytes())
     name = f"numba-{numba.__version__}-{source.hexdigest()[:16]}"
     for base in (
         Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")),
@@ -110,23 +145,71 @@ def _cache_dir() -> str:
         except OSError:
             continue
         if os.access(folder, os.W_OK):
+            _prune(folder)
             return str(folder)
     return str(folder)
 
 
-def _compile(function):
+def _prune(keep: Path) -> None:
+    """Remove tdlib's other numba cache folders beside ``keep`` (left by older sources)."""
+    for old in keep.parent.glob("numba-*"):
+        if old != keep and old.is_dir():
+            for path in sorted(old.rglob("*"), reverse=True):
+                try:
+                    path.unlink() if path.is_file() else path.rmdir()
+                except OSError:
+                    pass
+            try:
+                old.rmdir()
+            except OSError:
+                pass
+
+
+def _compile(function, *, cache: bool = True, nrt: bool = False):
     previous = numba.config.CACHE_DIR
     numba.config.CACHE_DIR = os.environ.get("NUMBA_CACHE_DIR") or _cache_dir()
     try:
-        return numba.njit(cache=True, nogil=True, _nrt=False)(function)
+        return numba.njit(cache=cache, nogil=True, _nrt=nrt)(function)
     finally:
         numba.config.CACHE_DIR = previous
 
 
-_COMPILED = {
-    "prediction": _compile(prediction.prediction_episodes),
-    "control": _compile(control.control_episodes),
-}
+_MODULES = {PREDICTION: prediction, CONTROL: control}
+_KERNELS = {PREDICTION: "prediction_episodes", CONTROL: "control_episodes"}
+_LOOPS = {family: getattr(_MODULES[family], name) for family, name in _KERNELS.items()}
+_COMPILED = {family: _compile(loop) for family, loop in _LOOPS.items()}
+# A learner's function -> {algorithm: the compiled copy of its family's kernel}.
+_FOR_LEARNERS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+@dataclass
+class Prepared:
+    """``run``'s arguments validated and every array the loops write allocated.
+
+    Attributes:
+        entry, hyper: the algorithm's table entry and its hyper-parameters.
+        world: the world's ``Outcomes``; task: the family's ``Task``.
+        states: one ``RunState`` per run, whose arrays are views into the stacked
+            ``values``, ``returns``, ``lengths``, ``history`` and ``tables``.
+        params: the arguments as given, for ``Result.params``.
+    """
+
+    entry: Algorithm
+    hyper: Hyper
+    world: Outcomes
+    task: Any
+    states: list
+    values: np.ndarray
+    returns: np.ndarray
+    lengths: np.ndarray
+    history: np.ndarray
+    tables: np.ndarray
+    episodes: int
+    params: dict[str, Any]
+
+    @property
+    def runs(self) -> int:
+        return len(self.states)
 
 
 def run(
@@ -139,15 +222,18 @@ def run(
     alpha: float,
     gamma: float,
     lam: float | None = None,
-    epsilon: float = 0.0,
+    n: int | None = None,
+    trace: str | None = None,
+    batch: bool = False,
+    epsilon: float | None = None,
     epsilon_halflife: float | None = None,
-    trace: str = "accumulating",
     policy: np.ndarray | None = None,
     behaviour: np.ndarray | None = None,
     exploring_starts: bool = False,
     init: float | np.ndarray = 0.0,
     max_steps: int = 1000,
     record_every: int | None = None,
+    rule: Callable | None = None,
     compiled: bool = True,
     workers: int | None = None,
     progress: bool = True,
@@ -155,38 +241,53 @@ def run(
     """Run ``algorithm`` on ``env`` for ``runs`` independent seeded runs.
 
     Args:
-        algorithm: prediction ``"td0"``, ``"td_lambda"``, ``"mc"`` (constant-alpha
-            every-visit Monte Carlo); control ``"sarsa"``, ``"expected_sarsa"``,
-            ``"q_learning"``, ``"sarsa_lambda"``, ``"watkins_q_lambda"``.
-        env: a world (``tdlib.worlds.GridWorld``).
+        algorithm: a name of ``tdlib.algorithms.TABLE``: prediction ``"td0"``,
+            ``"td_lambda"``, ``"mc"`` (constant-alpha every-visit Monte Carlo),
+            ``"n_step_td"``, ``"true_online_td_lambda"``; control ``"sarsa"``,
+            ``"expected_sarsa"``, ``"q_learning"``, ``"sarsa_lambda"``,
+            ``"watkins_q_lambda"``, ``"n_step_sarsa"``, ``"double_q_learning"``.
+        env: a world (``tdlib.worlds``).
         episodes: episodes per run, >= 1.
         runs: independent runs, >= 1.
-        seed: run i uses ``np.random.SeedSequence(seed).spawn(runs)[i]``; None draws fresh
-            entropy (recorded in ``params["seed"]`` so the call can be repeated).
+        seed: a non-negative integer; run i uses ``np.random.SeedSequence(seed).spawn(runs)[i]``;
+            None draws fresh entropy (recorded in ``params["seed"]`` so the call can be
+            repeated).
         alpha: step size in (0, 1].
         gamma: discount in [0, 1].
-        lam: trace decay in [0, 1]; required by the lambda algorithms, else None.
-        epsilon: exploration rate in [0, 1] (control).
+        lam: trace decay in [0, 1], required by the lambda algorithms (only).
+        n: steps of the return, an integer >= 1, required by the n-step algorithms (only).
+        trace: ``"accumulating"`` (default), ``"replacing"`` or ``"dutch"`` (``"td_lambda"``,
+            ``"sarsa_lambda"``, ``"watkins_q_lambda"``).
+        batch: batch updating (``"td0"``, ``"mc"``; Sutton & Barto 2018, section 6.3): after
+            each episode, sweep over every transition seen so far with the increments
+            summed, until no value moves by more than ``prediction.BATCH_TOLERANCE``.
+        epsilon: exploration rate in [0, 1] (control; default 0).
         epsilon_halflife: None for a constant epsilon; else episode e explores with
             ``epsilon / (1 + e / epsilon_halflife)`` (a GLIE schedule, Sutton & Barto
-            2018, section 5.4), halving after ``epsilon_halflife`` episodes.
-        trace: ``"accumulating"``, ``"replacing"`` or ``"dutch"`` (lambda algorithms).
+            2018, section 5.4), halving after ``epsilon_halflife`` episodes (control).
         policy: the policy to evaluate (prediction): an action per state ``(n_states,)`` or
             action probabilities ``(n_states, n_actions)``.
         behaviour: a fixed behaviour policy mu, an action per state (control); the agent
             follows it with epsilon exploration instead of acting on its own Q.
         exploring_starts: draw each episode's first state uniformly among non-terminal
-            states and, for control, its first action uniformly.
+            states and, for control, its first action uniformly among the state's actions.
         init: initial value of every non-terminal entry (terminals stay 0); or a table to
             continue from, such as an earlier ``Result.values``: shape ``(n_states,)``
             (prediction) or ``(n_states, n_actions)`` (control) for every run, or that
             shape with a leading ``runs`` axis, one table per run. Entries at terminal
             and blocked states must be 0. To continue a run, pass a new ``seed`` as well,
-            or the new episodes replay the first ones' random draws.
+            or the new episodes replay the first ones' random draws. Double Q-learning
+            starts each of its tables at half of it.
         max_steps: cap on each episode's length (the post uses 1000).
         record_every: keep the values every k episodes in ``history``.
+        rule: a learner's function with exactly the signature of the algorithm's rule in
+            ``tdlib.rules`` (``td0_update(U, state, reward, next_state, terminated, alpha,
+            gamma) -> (target, delta)`` for ``"td0"``), used in its place. Compiled with
+            numba when it can be (a few seconds, once per function); otherwise the run
+            falls back to the uncompiled loop with a ``RuleNotice`` naming the line numba
+            rejected.
         compiled: False runs the same loops uncompiled (slow; for tests and reading).
-        workers: threads for independent runs (default: all cores).
+        workers: threads for independent runs, an integer >= 1 (default: all cores).
         progress: show a progress bar when the call takes more than 2 seconds.
 
     Returns:
@@ -195,11 +296,14 @@ def run(
         ``interrupted=True`` and a warning.
 
     Raises:
-        ValueError: for an unknown algorithm or an argument outside its range.
+        ValueError: for an unknown algorithm, an argument the algorithm does not take, or
+            one outside its range.
         DivergenceError: when the values become inf or NaN, naming the algorithm, the
             run, the episode and the parameters.
     """
     started = time.perf_counter()
+    if workers is not None:
+        workers = check_positive_int("workers", workers)
     setup = _prepare(
         algorithm,
         env,
@@ -209,9 +313,11 @@ def run(
         alpha=alpha,
         gamma=gamma,
         lam=lam,
+        n=n,
+        trace=trace,
+        batch=batch,
         epsilon=epsilon,
         epsilon_halflife=epsilon_halflife,
-        trace=trace,
         policy=policy,
         behaviour=behaviour,
         exploring_starts=exploring_starts,
@@ -219,12 +325,11 @@ def run(
         max_steps=max_steps,
         record_every=record_every,
     )
-    family = setup["family"]
-    kernel = (
-        _COMPILED[family]
-        if compiled
-        else getattr(prediction if family == "prediction" else control, f"{family}_episodes")
-    )
+    family = setup.entry.family
+    if rule is not None:
+        kernel, compiled = _learner_kernel(setup, check_rule(setup.entry, rule), compiled)
+    else:
+        kernel = _COMPILED[family] if compiled else _LOOPS[family]
     completed, diverged, interrupted = _execute(
         kernel,
         setup,
@@ -232,39 +337,106 @@ def run(
         progress=progress,
         chunk=20_000 if compiled else 50,
     )
-    params = setup["params"]
+    params = setup.params
     for i, episode in enumerate(diverged):
         if episode >= 0:
+            what = "batch updating did not converge or " if setup.hyper.batch else ""
             raise DivergenceError(
-                f"{algorithm} diverged in run {i}, episode {episode}: a value became inf or NaN "
-                f"(alpha={params['alpha']}, gamma={params['gamma']}, lam={params['lam']}, "
+                f"{algorithm} diverged in run {i}, episode {episode}: {what}a value became inf "
+                f"or NaN (alpha={params['alpha']}, gamma={params['gamma']}, lam={params['lam']}, "
                 f"epsilon={params['epsilon']}); try a smaller alpha"
             )
-    lengths = setup["lengths"]
-    returns = setup["returns"]
+    returns = setup.returns
     for i, done in enumerate(completed):
         returns[i, done:] = np.nan
     if interrupted:
         warnings.warn(
-            f"{algorithm} interrupted: {int(completed.sum())} of {runs * episodes} episodes "
-            "finished; "
-            "the result holds what was finished",
+            f"{algorithm} interrupted: {int(completed.sum())} of {setup.runs * episodes} "
+            "episodes finished; the result holds what was finished",
             stacklevel=2,
         )
     return Result(
         algorithm=algorithm,
-        values=setup["values"],
+        values=setup.values,
         returns=returns,
-        lengths=lengths,
-        steps=int(lengths.sum()),
-        history=setup["history"] if record_every is not None else None,
-        record_every=setup["record_every"] or None,
+        lengths=setup.lengths,
+        steps=int(setup.lengths.sum()),
+        history=setup.history if record_every is not None else None,
+        record_every=setup.hyper.record_every or None,
         params=params,
         completed=completed,
         interrupted=interrupted,
         seconds=time.perf_counter() - started,
         env=env,
+        tables=setup.tables if setup.entry.tables == 2 else None,
     )
+
+
+def _learner_kernel(setup: Prepared, rule: Callable, compiled: bool):
+    """The kernel that runs a learner's ``rule`` in place of the algorithm's, and whether
+    it is compiled.
+
+    Compiled, the copied loops are typed for the rule here, in the calling thread (with a
+    notice when that takes seconds), so that a rule numba rejects falls back to the
+    uncompiled loops with one message naming the line it rejected.
+    """
+    family, name = setup.entry.family, rule.__name__
+    module = _MODULES[family]
+    if not compiled:
+        return loops_with_rule(module, setup.entry, rule, compiled=False)[_KERNELS[family]], False
+    kernels = _FOR_LEARNERS.setdefault(rule, {})
+    kernel = kernels.get(setup.entry.name)
+    if kernel is None:
+        kernel = loops_with_rule(module, setup.entry, rule, compiled=True)[_KERNELS[family]]
+    started = time.perf_counter()
+    try:
+        kernel(setup.world, setup.task, setup.hyper, setup.states[0], _no_log(setup), 0, 0)
+    except NumbaError as error:
+        warnings.warn(
+            f"numba cannot compile {name}: {_rejected_line(error, rule)}. "
+            "Running the uncompiled loop instead (the same numbers, much slower).",
+            RuleNotice,
+            stacklevel=3,
+        )
+        return loops_with_rule(module, setup.entry, rule, compiled=False)[_KERNELS[family]], False
+    seconds = time.perf_counter() - started
+    if setup.entry.name not in kernels and seconds > 1.0:
+        warnings.warn(
+            f"compiled {name} into the {family} engine in {seconds:.1f} s "
+            "(once per function; later runs start at once)",
+            RuleNotice,
+            stacklevel=3,
+        )
+    kernels[setup.entry.name] = kernel
+    return kernel, True
+
+
+def _rejected_line(error: NumbaError, rule: Callable) -> str:
+    """The first line of ``rule`` that numba's message points at, and what it says."""
+    message = str(error)
+    code = getattr(getattr(rule, "py_func", rule), "__code__", None)
+    lines = [line for line in message.splitlines() if line.strip()]
+    first = lines[0].strip() if lines else type(error).__name__
+    for match in re.finditer(
+        r'File "([^"]+)", line (\d+):\n(?:.*\n)*?\s*(?P<src>\S.*)\n\s*\^', message
+    ):
+        if code is None or os.path.basename(match.group(1)) == os.path.basename(code.co_filename):
+            return f"line {match.group(2)}, `{match.group('src').strip()}`: {first}"
+    return first
+
+
+def _no_log(setup: Prepared) -> Log:
+    table = setup.values.shape[1:]
+    return Log(np.zeros((0, LOG_FIELDS)), np.zeros((0, *table)))
+
+
+def check_seed(seed: object) -> int | None:
+    """``seed`` if it is None or a non-negative integer; ``ValueError`` otherwise."""
+    if seed is None:
+        return None
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be a non-negative integer or None, got {seed!r}")
+    return int(seed)
 
 
 def initial_values(env, init, runs: int, table_shape: tuple[int, ...]) -> np.ndarray:
@@ -302,182 +474,132 @@ def initial_values(env, init, runs: int, table_shape: tuple[int, ...]) -> np.nda
     return values
 
 
-def _prepare(algorithm: str, env, **kw) -> dict[str, Any]:
+def _prepare(algorithm: str, env, **kw) -> Prepared:
     """Validate ``run``'s arguments and allocate every array the loops write."""
-    if algorithm not in ALGORITHMS:
-        raise ValueError(f"algorithm must be one of {list(ALGORITHMS)!r}, got {algorithm!r}")
+    env = check_world(env)
     episodes = check_positive_int("episodes", kw["episodes"])
     runs = check_positive_int("runs", kw["runs"])
-    max_steps = check_positive_int("max_steps", kw["max_steps"])
-    record_every = (
-        0 if kw["record_every"] is None else check_positive_int("record_every", kw["record_every"])
+    seed = check_seed(kw["seed"])
+    entry, hyper = check_hyper(
+        algorithm,
+        alpha=kw["alpha"],
+        gamma=kw["gamma"],
+        lam=kw["lam"],
+        n=kw["n"],
+        trace=kw["trace"],
+        batch=kw["batch"],
+        epsilon=kw["epsilon"],
+        epsilon_halflife=kw["epsilon_halflife"],
+        behaviour=kw["behaviour"],
+        max_steps=kw["max_steps"],
+        record_every=kw["record_every"],
     )
-    alpha, gamma = check_alpha(kw["alpha"]), check_gamma(kw["gamma"])
-    epsilon = check_epsilon(kw["epsilon"])
-    halflife = kw["epsilon_halflife"]
-    if halflife is not None:
-        halflife = check_in_range(
-            "epsilon_halflife", halflife, 0.0, np.inf, low_open=True, high_open=True
-        )
-    family = "prediction" if algorithm in PREDICTION_ALGORITHMS else "control"
-    lam, trace = kw["lam"], kw["trace"]
-    if family == "prediction":
-        code, lam_value, kind = check_prediction_algorithm(algorithm, lam, trace)
+    if entry.family == PREDICTION:
         if kw["policy"] is None:
             raise ValueError(f"{algorithm!r} evaluates a fixed policy: pass policy=")
-        if kw["behaviour"] is not None:
-            raise ValueError(f"behaviour is for control algorithms, not {algorithm!r}; use policy=")
-        probs = policy_probabilities(env, kw["policy"])
-        if halflife is not None:
-            raise ValueError(f"epsilon_halflife is for control algorithms, not {algorithm!r}")
+        task = prediction.Task(
+            policy_probabilities(env, kw["policy"]),
+            env.start_candidates(bool(kw["exploring_starts"])),
+        )
+        table_shape: tuple[int, ...] = (env.n_states,)
     else:
-        code, lam_value, kind = check_control_algorithm(algorithm, lam, trace)
         if kw["policy"] is not None:
             raise ValueError(
                 f"{algorithm!r} learns its own policy; a fixed policy to follow is behaviour="
             )
-    if trace != "accumulating" and algorithm not in ("td_lambda", *control.LAMBDA_ALGORITHMS):
-        raise ValueError(f"trace is used only by the lambda algorithms, not by {algorithm!r}")
-    behaviour = kw["behaviour"]
-    if behaviour is not None:
-        behaviour = np.asarray(behaviour)
-        if behaviour.shape != (env.n_states,):
-            raise ValueError(
-                f"behaviour must be an action per state, shape ({env.n_states},), "
-                f"got {behaviour.shape}"
-            )
-        policy_probabilities(env, behaviour)  # validates the actions
-        behaviour = behaviour.astype(np.int64)
+        task = control.control_task(env, kw["behaviour"], kw["exploring_starts"])
+        table_shape = (env.n_states, env.n_actions)
+    capacity = episodes * hyper.max_steps if hyper.batch else 0
+    if capacity > BATCH_CAPACITY:
+        raise ValueError(
+            f"batch=True keeps every transition: episodes * max_steps = {capacity:,} is more "
+            f"than {BATCH_CAPACITY:,}; lower episodes or max_steps"
+        )
 
-    sequence = np.random.SeedSequence(kw["seed"])
+    sequence = np.random.SeedSequence(seed)
     rngs = [np.random.default_rng(child) for child in sequence.spawn(runs)]
-    table_shape = (env.n_states,) if family == "prediction" else (env.n_states, env.n_actions)
     values = initial_values(env, kw["init"], runs, table_shape)
     init = float(kw["init"]) if np.ndim(kw["init"]) == 0 else values.copy()
-    n_records = episodes // record_every + 1 if record_every else 0
+    n_records = episodes // hyper.record_every + 1 if hyper.record_every else 0
     history = np.zeros((runs, n_records, *table_shape))
     if n_records:
         history[:, 0] = values
-    starts = env.start_candidates(bool(kw["exploring_starts"]))
+    returns = np.zeros((runs, episodes), dtype=np.float32)
+    lengths = np.zeros((runs, episodes), dtype=np.int32)
+    tables = np.zeros((runs, 2 if entry.tables == 2 else 0, *table_shape))
+    tables[:] = values[:, None] / 2
+    states = []
+    for i in range(runs):
+        if entry.family == PREDICTION:
+            buffers = prediction.episode_buffers(env.n_states, hyper.max_steps)
+            state = buffers._replace(
+                rng=rngs[i],
+                values=values[i],
+                returns=returns[i],
+                lengths=lengths[i],
+                history=history[i],
+                batch=prediction.empty_batch(env.n_states, capacity),
+            )
+        else:
+            buffers = control.run_state(*table_shape, hyper.max_steps, rngs[i], double=False)
+            state = buffers._replace(
+                values=values[i],
+                tables=tables[i],
+                returns=returns[i],
+                lengths=lengths[i],
+                history=history[i],
+            )
+        states.append(state)
     params = {
         "algorithm": algorithm,
         "episodes": episodes,
         "runs": runs,
         "seed": sequence.entropy,
-        "alpha": alpha,
-        "gamma": gamma,
-        "lam": lam,
-        "epsilon": epsilon,
-        "epsilon_halflife": halflife,
-        "trace": trace,
+        "alpha": hyper.alpha,
+        "gamma": hyper.gamma,
+        "lam": kw["lam"],
+        "n": kw["n"],
+        "trace": kw["trace"],
+        "batch": hyper.batch,
+        "epsilon": hyper.epsilon,
+        "epsilon_halflife": kw["epsilon_halflife"],
         "policy": kw["policy"],
-        "behaviour": behaviour,
+        "behaviour": None if kw["behaviour"] is None else task.behaviour,
         "exploring_starts": bool(kw["exploring_starts"]),
         "init": init,
-        "max_steps": max_steps,
+        "max_steps": hyper.max_steps,
         "record_every": kw["record_every"],
     }
-    return {
-        "family": family,
-        "code": code,
-        "kind": kind,
-        "lam": lam_value,
-        "alpha": alpha,
-        "gamma": gamma,
-        "epsilon": epsilon,
-        "epsilon_halflife": 0.0 if halflife is None else halflife,
-        "episodes": episodes,
-        "runs": runs,
-        "max_steps": max_steps,
-        "record_every": record_every,
-        "rngs": rngs,
-        "values": values,
-        "history": history,
-        "traces": np.zeros((runs, *table_shape)),
-        "returns": np.zeros((runs, episodes), dtype=np.float32),
-        "lengths": np.zeros((runs, episodes), dtype=np.int32),
-        "starts": starts,
-        "env": env,
-        "params": params,
-        "probs": probs if family == "prediction" else None,
-        "behaviour": behaviour if behaviour is not None else np.zeros(env.n_states, dtype=np.int64),
-        "use_behaviour": behaviour is not None,
-        "exploring_starts": bool(kw["exploring_starts"]),
-    }
-
-
-def _kernel_args(setup: dict[str, Any], i: int, first: int, last: int) -> tuple:
-    """The loop's arguments for run ``i``, episodes ``first .. last - 1``."""
-    env = setup["env"]
-    world = (env.outcome_prob, env.outcome_next, env.outcome_reward, env.outcome_terminated)
-    state = (
-        setup["rngs"][i],
-        setup["values"][i],
-        setup["traces"][i],
-        setup["returns"][i],
-        setup["lengths"][i],
-        setup["history"][i],
-    )
-    max_steps, table = setup["max_steps"], setup["values"].shape[1:]
-    if setup["family"] == "prediction":
-        buffers = (
-            np.zeros(max_steps + 1, dtype=np.int64),
-            np.zeros(max_steps, dtype=np.int64),
-            np.zeros(max_steps),
-            np.zeros((0, LOG_FIELDS)),
-            np.zeros((0, *table)),
-        )
-        return (
-            setup["code"],
-            *world,
-            setup["probs"],
-            setup["starts"],
-            setup["alpha"],
-            setup["gamma"],
-            setup["lam"],
-            setup["kind"],
-            first,
-            last,
-            setup["record_every"],
-            *state,
-            *buffers,
-        )
-    return (
-        setup["code"],
-        *world,
-        setup["starts"],
-        setup["exploring_starts"],
-        setup["behaviour"],
-        setup["use_behaviour"],
-        setup["alpha"],
-        setup["gamma"],
-        setup["lam"],
-        setup["epsilon"],
-        setup["epsilon_halflife"],
-        setup["kind"],
-        first,
-        last,
-        setup["record_every"],
-        *state,
-        max_steps,
-        np.zeros((0, LOG_FIELDS)),
-        np.zeros((0, *table)),
+    return Prepared(
+        entry=entry,
+        hyper=hyper,
+        world=env.outcomes,
+        task=task,
+        states=states,
+        values=values,
+        returns=returns,
+        lengths=lengths,
+        history=history,
+        tables=tables,
+        episodes=episodes,
+        params=params,
     )
 
 
-def _execute(kernel, setup: dict[str, Any], *, workers: int | None, progress: bool, chunk: int):
+def _execute(kernel, setup: Prepared, *, workers: int | None, progress: bool, chunk: int):
     """Run every run in chunks of episodes on a thread pool; stop cleanly on Ctrl-C.
 
     Returns:
         ``(completed, diverged, interrupted)``: episodes finished per run, the diverging
         episode per run (-1 for none), and whether an interrupt stopped the call.
     """
-    runs, episodes = setup["runs"], setup["episodes"]
+    runs, episodes = setup.runs, setup.episodes
     completed = np.zeros(runs, dtype=np.int64)
     diverged = np.full(runs, -1, dtype=np.int64)
     stop = threading.Event()
     lock = threading.Lock()
     finished = [0]
+    log = _no_log(setup)
 
     def work(i: int) -> None:
         try:
@@ -485,7 +607,9 @@ def _execute(kernel, setup: dict[str, Any], *, workers: int | None, progress: bo
                 if stop.is_set():
                     return
                 last = min(first + chunk, episodes)
-                bad = kernel(*_kernel_args(setup, i, first, last))
+                bad = kernel(
+                    setup.world, setup.task, setup.hyper, setup.states[i], log, first, last
+                )
                 if bad >= 0:
                     diverged[i], completed[i] = bad, bad
                     stop.set()

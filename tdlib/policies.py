@@ -35,24 +35,26 @@ def sample_action(probs: np.ndarray, state: int, rng: np.random.Generator) -> in
 
 
 @register_jitable(inline="always")
-def max_value(Q: np.ndarray, state: int) -> float:
-    """``max_a Q(state, a)`` for ``Q`` of shape ``(n_states, n_actions)``."""
+def max_value(Q: np.ndarray, state: int, n_actions: int) -> float:
+    """``max_a Q(state, a)`` over the state's actions ``0 .. n_actions - 1``, for ``Q`` of
+    shape ``(n_states, max_actions)``."""
     best = Q[state, 0]
-    for a in range(1, Q.shape[1]):
+    for a in range(1, n_actions):
         if Q[state, a] > best:
             best = Q[state, a]
     return best
 
 
 @register_jitable
-def greedy_action(Q: np.ndarray, state: int, rng: np.random.Generator) -> int:
-    """``argmax_a Q(state, a)``, ties broken uniformly at random.
+def greedy_action(Q: np.ndarray, state: int, n_actions: int, rng: np.random.Generator) -> int:
+    """``argmax_a Q(state, a)`` over the state's actions ``0 .. n_actions - 1``, ties
+    broken uniformly at random.
 
     One draw from ``rng`` only when several actions tie for the best, so that no action
     is preferred just for coming first (the original code's ``argmax`` always took it).
     """
     best, best_action, ties = Q[state, 0], 0, 1
-    for a in range(1, Q.shape[1]):
+    for a in range(1, n_actions):
         if Q[state, a] > best:
             best, best_action, ties = Q[state, a], a, 1
         elif Q[state, a] == best:
@@ -60,7 +62,7 @@ def greedy_action(Q: np.ndarray, state: int, rng: np.random.Generator) -> int:
     if ties == 1:
         return best_action
     pick = uniform_index(ties, rng)
-    for a in range(Q.shape[1]):
+    for a in range(n_actions):
         if Q[state, a] == best:
             if pick == 0:
                 return a
@@ -70,9 +72,10 @@ def greedy_action(Q: np.ndarray, state: int, rng: np.random.Generator) -> int:
 
 @register_jitable
 def epsilon_greedy_action(
-    Q: np.ndarray, state: int, epsilon: float, rng: np.random.Generator
+    Q: np.ndarray, state: int, n_actions: int, epsilon: float, rng: np.random.Generator
 ) -> int:
-    """With probability epsilon a uniformly random action, else the greedy one.
+    """With probability epsilon an action drawn uniformly from the state's actions
+    ``0 .. n_actions - 1``, else the greedy one.
 
     One draw decides both: a draw ``u < epsilon`` is uniform on [0, epsilon), so
     ``u / epsilon`` picks the random action. Every one of the ``n_actions`` actions can be
@@ -82,8 +85,8 @@ def epsilon_greedy_action(
     if epsilon > 0.0:
         u = rng.random()
         if u < epsilon:
-            return min(int(u / epsilon * Q.shape[1]), Q.shape[1] - 1)
-    return greedy_action(Q, state, rng)
+            return min(int(u / epsilon * n_actions), n_actions - 1)
+    return greedy_action(Q, state, n_actions, rng)
 
 
 @register_jitable
@@ -100,14 +103,16 @@ def epsilon_soft_action(
 
 
 @register_jitable
-def epsilon_greedy_probability(Q: np.ndarray, state: int, action: int, epsilon: float) -> float:
-    """pi(action | state) of the epsilon-greedy policy on ``Q``.
+def epsilon_greedy_probability(
+    Q: np.ndarray, state: int, action: int, n_actions: int, epsilon: float
+) -> float:
+    """pi(action | state) of the epsilon-greedy policy on ``Q`` over the state's actions
+    ``0 .. n_actions - 1``.
 
-    ``epsilon / |A|`` for every action, plus ``(1 - epsilon) / k`` for each of the k
+    ``epsilon / n_actions`` for every action, plus ``(1 - epsilon) / k`` for each of the k
     actions tied for the best (the random tie-break shares the greedy mass).
     """
-    n_actions = Q.shape[1]
-    best = max_value(Q, state)
+    best = max_value(Q, state, n_actions)
     ties = 0
     for a in range(n_actions):
         if Q[state, a] == best:
@@ -140,7 +145,7 @@ def epsilon_greedy(Q: np.ndarray, state: int, epsilon: float, rng: np.random.Gen
     """
     Q = np.asarray(Q, dtype=float)
     state = check_index("state", state, Q.shape[0])
-    return int(epsilon_greedy_action(Q, state, check_epsilon(epsilon), rng))
+    return int(epsilon_greedy_action(Q, state, Q.shape[1], check_epsilon(epsilon), rng))
 
 
 def epsilon_greedy_probabilities(Q: np.ndarray, state: int, epsilon: float) -> np.ndarray:
@@ -148,7 +153,8 @@ def epsilon_greedy_probabilities(Q: np.ndarray, state: int, epsilon: float) -> n
     ``epsilon / |A|`` each, plus ``1 - epsilon`` shared by the greedy actions."""
     Q = np.asarray(Q, dtype=float)
     state, epsilon = check_index("state", state, Q.shape[0]), check_epsilon(epsilon)
-    return np.array([epsilon_greedy_probability(Q, state, a, epsilon) for a in range(Q.shape[1])])
+    n = Q.shape[1]
+    return np.array([epsilon_greedy_probability(Q, state, a, n, epsilon) for a in range(n)])
 
 
 def softmax_probabilities(Q: np.ndarray, state: int, temperature: float) -> np.ndarray:

@@ -1,45 +1,128 @@
-"""Episode loops that estimate U for a fixed policy: TD(0), TD(lambda) and Monte Carlo.
+"""Episode loops that estimate U for a fixed policy: TD(0), TD(lambda), Monte Carlo,
+n-step TD, true online TD(lambda), and batch TD(0) and batch Monte Carlo.
 
 A prediction episode is sampled first and learned from second: the policy does not
 depend on U, so this gives exactly the numbers of an interleaved loop, and the same
 learning loop replays a given trajectory (the post's worked episode) or a sampled one.
-The loops (``sample_into``, ``learn_*``, ``prediction_episodes``) take arrays, scalars and
-a generator only; ``tdlib.experiments`` compiles ``prediction_episodes`` with numba for
-bulk runs, and the walk-throughs call the same functions uncompiled, with a log array
-that records every update. The other functions are learner-facing wrappers that
-validate their input and build ``Update`` records.
+The loops take the bundles of ``tdlib.algorithms`` (``Hyper``), ``tdlib.worlds``
+(``Outcomes``) and this module (``Task``, ``RunState``, ``Trajectory``), scalars and a
+generator; ``tdlib.experiments`` compiles ``prediction_episodes`` with numba for bulk
+runs, and the walk-throughs call the same functions uncompiled, with a log that records
+every update. ``tdlib.algorithms.loops_with_rule`` runs these same loops with a
+learner's function in place of a rule. The other functions are learner-facing wrappers that validate
+their input and build ``Update`` records.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass, replace
+import math
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba.extending import register_jitable
 
+from tdlib.algorithms import CODE, PREDICTION, Hyper, check_hyper, check_rule, loops_with_rule
 from tdlib.dp import policy_probabilities
 from tdlib.policies import sample_action
 from tdlib.rules import (
     LOG_FIELDS,
+    Log,
     Update,
-    check_algorithm,
     logged_update,
     mc_update,
+    n_step_td_update,
     td0_update,
     td_lambda_update,
+    true_online_td_lambda_update,
     write_log,
 )
-from tdlib.validation import (
-    all_finite,
-    check_alpha,
-    check_gamma,
-    check_positive_int,
-)
-from tdlib.worlds import exploring_start, sample_transition
+from tdlib.validation import all_finite, check_positive_int
+from tdlib.worlds import Outcomes, exploring_start, sample_transition
 
-TD0, TD_LAMBDA, MC = 0, 1, 2
-ALGORITHMS = {"td0": TD0, "td_lambda": TD_LAMBDA, "mc": MC}
+# Batch updating sweeps until no value moves by more than this in a sweep.
+BATCH_TOLERANCE = 1e-10
+BATCH_MAX_SWEEPS = 1_000_000
+
+
+class Task(NamedTuple):
+    """What a prediction run evaluates: the policy's action probabilities, shape
+    ``(n_states, n_actions)``, and the start states to draw from uniformly, shape
+    ``(n_starts,)`` (one entry: a fixed start, no draw)."""
+
+    probs: np.ndarray
+    starts: np.ndarray
+
+
+class Batch(NamedTuple):
+    """Every transition seen so far, for batch updating (zero-length when unused).
+
+    ``states``, ``rewards``, ``next_states``, ``terminated``, ``returns`` (the return
+    that followed the transition, for Monte Carlo): shape ``(capacity,)``; ``size``:
+    shape ``(1,)``, how many are filled; ``scratch``, ``increment``: ``(n_states,)``.
+    """
+
+    states: np.ndarray
+    rewards: np.ndarray
+    next_states: np.ndarray
+    terminated: np.ndarray
+    returns: np.ndarray
+    size: np.ndarray
+    scratch: np.ndarray
+    increment: np.ndarray
+
+
+class RunState(NamedTuple):
+    """One prediction run's arrays, carried across chunks of episodes.
+
+    Attributes:
+        rng: the run's generator.
+        values: U, shape ``(n_states,)``; trace: ``(n_states,)``.
+        returns, lengths: per episode, shape ``(episodes,)``.
+        history: shape ``(n_records, n_states)``.
+        states, actions, rewards: episode buffers, shapes ``(max_steps + 1,)``,
+            ``(max_steps,)``, ``(max_steps,)``: their length caps each episode.
+        batch: the transitions kept for batch updating.
+    """
+
+    rng: np.random.Generator
+    values: np.ndarray
+    trace: np.ndarray
+    returns: np.ndarray
+    lengths: np.ndarray
+    history: np.ndarray
+    states: np.ndarray
+    actions: np.ndarray
+    rewards: np.ndarray
+    batch: Batch
+
+
+class Trajectory(NamedTuple):
+    """An episode as the loops read it: ``states[:length + 1]``, ``actions[:length]``
+    (-1 where unknown), ``rewards[:length]``, and whether the last transition entered a
+    terminal."""
+
+    states: np.ndarray
+    actions: np.ndarray
+    rewards: np.ndarray
+    length: int
+    terminated: bool
+
+
+def empty_batch(n_states: int, capacity: int = 0) -> Batch:
+    """A ``Batch`` with room for ``capacity`` transitions."""
+    return Batch(
+        np.zeros(capacity, dtype=np.int64),
+        np.zeros(capacity),
+        np.zeros(capacity, dtype=np.int64),
+        np.zeros(capacity, dtype=np.bool_),
+        np.zeros(capacity),
+        np.zeros(1, dtype=np.int64),
+        np.zeros(n_states),
+        np.zeros(n_states),
+    )
 
 
 @dataclass(frozen=True)
@@ -72,162 +155,169 @@ class Episode:
         )
 
 
-@register_jitable
+@register_jitable(inline="always")
 def sample_into(
-    outcome_prob: np.ndarray,
-    outcome_next: np.ndarray,
-    outcome_reward: np.ndarray,
-    outcome_terminated: np.ndarray,
-    probs: np.ndarray,
-    start: int,
-    rng: np.random.Generator,
-    states: np.ndarray,
-    actions: np.ndarray,
-    rewards: np.ndarray,
-) -> tuple[int, bool]:
-    """Run one episode of the policy ``probs`` from ``start`` into preallocated buffers.
+    world: Outcomes, probs: np.ndarray, start: int, rng: np.random.Generator, run: RunState
+) -> Trajectory:
+    """Run one episode of the policy ``probs`` from ``start`` into the run's buffers.
 
     Args:
-        outcome_*: the world's outcome arrays, shape ``(n_states, n_actions, n_outcomes)``.
+        world: the world's outcome table.
         probs: action probabilities, shape ``(n_states, n_actions)``.
         start: s_0.
         rng: the generator; one draw per stochastic action, one per transition.
-        states: buffer of shape ``(max_steps + 1,)``; ``actions``, ``rewards``: ``(max_steps,)``.
+        run: its ``states``, ``actions``, ``rewards`` buffers are filled; their length
+            caps the episode.
 
     Returns:
-        ``(T, terminated)``: the episode fills ``states[:T + 1]``, ``actions[:T]``,
-        ``rewards[:T]``; ``terminated`` is False when it stopped at ``max_steps``.
+        The ``Trajectory``; ``terminated`` is False when it stopped at the cap.
     """
-    max_steps = rewards.shape[0]
-    states[0] = start
+    max_steps = run.rewards.shape[0]
+    run.states[0] = start
     for t in range(max_steps):
-        action = sample_action(probs, states[t], rng)
-        nxt, reward, terminated = sample_transition(
-            outcome_prob,
-            outcome_next,
-            outcome_reward,
-            outcome_terminated,
-            states[t],
-            action,
-            rng.random(),
-        )
-        actions[t] = action
-        rewards[t] = reward
-        states[t + 1] = nxt
+        action = sample_action(probs, run.states[t], rng)
+        nxt, reward, terminated = sample_transition(world, run.states[t], action, rng)
+        run.actions[t] = action
+        run.rewards[t] = reward
+        run.states[t + 1] = nxt
         if terminated:
-            return t + 1, True
-    return max_steps, False
+            return Trajectory(run.states, run.actions, run.rewards, t + 1, True)
+    return Trajectory(run.states, run.actions, run.rewards, max_steps, False)
 
 
-@register_jitable
-def learn_td0(
-    U: np.ndarray,
-    states: np.ndarray,
-    rewards: np.ndarray,
-    length: int,
-    terminated: bool,
-    alpha: float,
-    gamma: float,
-    log: np.ndarray,
+@register_jitable(inline="always")
+def log_prediction(
+    log: Log,
+    k: int,
+    episode: Trajectory,
+    t: int,
+    next_t: int,
+    old: float,
+    target: float,
+    delta: float,
+    new: float,
 ) -> None:
+    """Record update ``k`` (of U(s_t), bootstrapping at s_{next_t}) in ``log``, if it
+    has rows."""
+    if log.rows.shape[0] > 0:
+        done = episode.terminated and next_t == episode.length
+        write_log(
+            log.rows,
+            k,
+            episode.states[t],
+            episode.actions[t],
+            episode.rewards[t],
+            episode.states[next_t],
+            -1,
+            done,
+            old,
+            target,
+            delta,
+            new,
+        )
+
+
+@register_jitable(inline="always")
+def log_trace(log: Log, k: int, trace: np.ndarray) -> None:
+    """Copy the traces after update ``k`` into ``log.traces``, if it has rows."""
+    if log.traces.shape[0] > 0:
+        for s in range(trace.shape[0]):
+            log.traces[k, s] = trace[s]
+
+
+@register_jitable(inline="always")
+def learn_td0(U: np.ndarray, episode: Trajectory, hyper: Hyper, log: Log) -> None:
     """Apply the TD(0) rule at each transition of one episode, in order.
 
     Args:
         U: utilities, shape ``(n_states,)``, updated in place.
-        states, rewards: the episode (see ``Episode``); only the first ``length``
-            transitions are used.
-        length: T, the number of transitions.
-        terminated: whether the last transition entered a terminal.
-        alpha, gamma: step size and discount.
-        log: shape ``(T, LOG_FIELDS)`` to record each update (columns ``LOG_*``), or zero
-            rows to record nothing.
+        episode: the trajectory.
+        hyper: alpha and gamma.
+        log: rows ``(T, LOG_FIELDS)`` to record each update (columns ``LOG_*``), or none.
     """
-    for t in range(length):
-        done = terminated and t == length - 1
-        old = U[states[t]]
-        target, delta = td0_update(U, states[t], rewards[t], states[t + 1], done, alpha, gamma)
-        if log.shape[0] > 0:
-            write_log(
-                log,
-                t,
-                states[t],
-                -1,
-                rewards[t],
-                states[t + 1],
-                -1,
-                done,
-                old,
-                target,
-                delta,
-                U[states[t]],
-            )
+    for t in range(episode.length):
+        s = episode.states[t]
+        done = episode.terminated and t == episode.length - 1
+        old = U[s]
+        target, delta = td0_update(
+            U,
+            s,
+            episode.rewards[t],
+            episode.states[t + 1],
+            done,
+            hyper.alpha,
+            hyper.gamma,
+        )
+        log_prediction(log, t, episode, t, t + 1, old, target, delta, U[s])
 
 
 @register_jitable
 def learn_td_lambda(
-    U: np.ndarray,
-    trace: np.ndarray,
-    states: np.ndarray,
-    rewards: np.ndarray,
-    length: int,
-    terminated: bool,
-    alpha: float,
-    gamma: float,
-    lam: float,
-    kind: int,
-    log: np.ndarray,
-    trace_log: np.ndarray,
+    U: np.ndarray, trace: np.ndarray, episode: Trajectory, hyper: Hyper, log: Log
 ) -> None:
-    """Apply TD(lambda) at each transition of one episode; traces start at zero.
+    """Apply TD(lambda) at each transition of one episode; traces start at zero (the
+    original code's missing reset between episodes is a bug).
 
     Args:
-        U, trace: shape ``(n_states,)``, in place (``trace`` is reset first: the
-            original code's missing reset between episodes is a bug).
-        states, rewards, length, terminated: the episode.
-        alpha, gamma, lam: step size, discount, trace decay.
-        kind: trace kind (``tdlib.rules.ACCUMULATING``, ``REPLACING``, ``DUTCH``).
-        log: as in ``learn_td0``; ``LOG_OLD`` / ``LOG_NEW`` are U(s_t) before and after.
-        trace_log: shape ``(T, n_states)`` for the traces after each update, or zero rows.
+        U, trace: shape ``(n_states,)``, in place.
+        episode, hyper, log: as ``learn_td0``; ``log.traces``, shape
+            ``(T, n_states)``, gets the traces after each update.
     """
     for s in range(trace.shape[0]):
         trace[s] = 0.0
-    for t in range(length):
-        done = terminated and t == length - 1
-        old = U[states[t]]
+    for t in range(episode.length):
+        s = episode.states[t]
+        done = episode.terminated and t == episode.length - 1
+        old = U[s]
         target, delta = td_lambda_update(
-            U, trace, states[t], rewards[t], states[t + 1], done, alpha, gamma, lam, kind
+            U,
+            trace,
+            s,
+            episode.rewards[t],
+            episode.states[t + 1],
+            done,
+            hyper.alpha,
+            hyper.gamma,
+            hyper.lam,
+            hyper.kind,
         )
-        if log.shape[0] > 0:
-            write_log(
-                log,
-                t,
-                states[t],
-                -1,
-                rewards[t],
-                states[t + 1],
-                -1,
-                done,
-                old,
-                target,
-                delta,
-                U[states[t]],
-            )
-        if trace_log.shape[0] > 0:
-            for s in range(trace.shape[0]):
-                trace_log[t, s] = trace[s]
+        log_prediction(log, t, episode, t, t + 1, old, target, delta, U[s])
+        log_trace(log, t, trace)
 
 
 @register_jitable
-def learn_mc(
-    U: np.ndarray,
-    states: np.ndarray,
-    rewards: np.ndarray,
-    length: int,
-    terminated: bool,
-    alpha: float,
-    gamma: float,
-    log: np.ndarray,
+def learn_true_online_td_lambda(
+    U: np.ndarray, trace: np.ndarray, episode: Trajectory, hyper: Hyper, log: Log
 ) -> None:
+    """True online TD(lambda) over one episode: traces and V_old start at zero.
+
+    Args: as ``learn_td_lambda``.
+    """
+    for s in range(trace.shape[0]):
+        trace[s] = 0.0
+    v_old = 0.0
+    for t in range(episode.length):
+        s = episode.states[t]
+        done = episode.terminated and t == episode.length - 1
+        old = U[s]
+        target, delta, v_old = true_online_td_lambda_update(
+            U,
+            trace,
+            s,
+            episode.rewards[t],
+            episode.states[t + 1],
+            done,
+            hyper.alpha,
+            hyper.gamma,
+            hyper.lam,
+            v_old,
+        )
+        log_prediction(log, t, episode, t, t + 1, old, target, delta, U[s])
+        log_trace(log, t, trace)
+
+
+@register_jitable
+def learn_mc(U: np.ndarray, episode: Trajectory, hyper: Hyper, log: Log) -> None:
     """Constant-alpha every-visit Monte Carlo at the end of one episode.
 
     The return is accumulated backwards, ``G_t = r_{t+1} + gamma G_{t+1}``, and every
@@ -238,122 +328,170 @@ def learn_mc(
         as ``learn_td0``; log row ``k`` records the k-th update, that of ``t = T - 1 - k``.
     """
     ret = 0.0
-    for k in range(length):
-        t = length - 1 - k
-        ret = rewards[t] + gamma * ret
-        old = U[states[t]]
-        delta = mc_update(U, states[t], ret, alpha)
-        if log.shape[0] > 0:
-            done = terminated and t == length - 1
-            write_log(
-                log,
-                k,
-                states[t],
-                -1,
-                rewards[t],
-                states[t + 1],
-                -1,
-                done,
-                old,
-                ret,
-                delta,
-                U[states[t]],
-            )
+    for k in range(episode.length):
+        t = episode.length - 1 - k
+        s = episode.states[t]
+        ret = episode.rewards[t] + hyper.gamma * ret
+        old = U[s]
+        delta = mc_update(U, s, ret, hyper.alpha)
+        log_prediction(log, k, episode, t, t + 1, old, ret, delta, U[s])
+
+
+@register_jitable
+def learn_n_step_td(U: np.ndarray, episode: Trajectory, hyper: Hyper, log: Log) -> None:
+    """n-step TD over one episode (Sutton & Barto 2018, section 7.1).
+
+    U(s_tau) is updated for tau = 0 .. T - 1 in order, each towards the return of the
+    ``n`` rewards that follow it (fewer near the end) and U(s_{tau+n}). Replaying the
+    sampled episode in this order gives the online algorithm's numbers exactly: between
+    two updates nothing else changes U. A truncated episode's last returns bootstrap on
+    the state where it was cut.
+
+    Args:
+        as ``learn_td0``; ``hyper.n`` is n.
+    """
+    T = episode.length
+    for tau in range(T):
+        end = min(tau + hyper.n, T)
+        s = episode.states[tau]
+        bootstraps = not (episode.terminated and end == T)
+        old = U[s]
+        target, delta = n_step_td_update(
+            U,
+            s,
+            episode.rewards[tau:end],
+            episode.states[end],
+            bootstraps,
+            hyper.alpha,
+            hyper.gamma,
+        )
+        log_prediction(log, tau, episode, tau, end, old, target, delta, U[s])
+
+
+@register_jitable(inline="always")
+def learn(U: np.ndarray, trace: np.ndarray, episode: Trajectory, hyper: Hyper, log: Log):
+    """Learn from one episode with the algorithm ``hyper.code``: the family's one
+    dispatch on the code. An unknown code raises."""
+    if hyper.code == CODE.td0:
+        learn_td0(U, episode, hyper, log)
+    elif hyper.code == CODE.td_lambda:
+        learn_td_lambda(U, trace, episode, hyper, log)
+    elif hyper.code == CODE.mc:
+        learn_mc(U, episode, hyper, log)
+    elif hyper.code == CODE.n_step_td:
+        learn_n_step_td(U, episode, hyper, log)
+    elif hyper.code == CODE.true_online_td_lambda:
+        learn_true_online_td_lambda(U, trace, episode, hyper, log)
+    else:
+        raise ValueError("unknown prediction algorithm code")
+
+
+@register_jitable
+def keep_for_batch(batch: Batch, episode: Trajectory, gamma: float) -> None:
+    """Append the episode's transitions (and the return after each) to ``batch``."""
+    first = batch.size[0]
+    ret = 0.0
+    for k in range(episode.length):
+        t = episode.length - 1 - k
+        i = first + t
+        ret = episode.rewards[t] + gamma * ret
+        batch.states[i] = episode.states[t]
+        batch.rewards[i] = episode.rewards[t]
+        batch.next_states[i] = episode.states[t + 1]
+        batch.terminated[i] = episode.terminated and t == episode.length - 1
+        batch.returns[i] = ret
+    batch.size[0] = first + episode.length
+
+
+@register_jitable
+def batch_update(U: np.ndarray, batch: Batch, hyper: Hyper) -> bool:
+    """Batch updating (Sutton & Barto 2018, section 6.3): every kept transition's
+    increment is computed with U held fixed, U moves by their sum, and the sweep repeats
+    until no value moves by more than ``BATCH_TOLERANCE``.
+
+    The increments come from the algorithm's own rule, applied to a scratch copy of U
+    that is restored after each call, so a learner's rule is batched the same way.
+    Batch TD(0) converges to the certainty-equivalence estimate, batch Monte Carlo to
+    the mean of the returns observed from each state.
+
+    Returns:
+        False if it did not converge in ``BATCH_MAX_SWEEPS`` sweeps or a value became inf
+        or NaN (alpha too large for the number of transitions).
+    """
+    scratch, increment = batch.scratch, batch.increment
+    for _ in range(BATCH_MAX_SWEEPS):
+        for s in range(U.shape[0]):
+            scratch[s] = U[s]
+            increment[s] = 0.0
+        for i in range(batch.size[0]):
+            s = batch.states[i]
+            old = scratch[s]
+            if hyper.code == CODE.td0:
+                td0_update(
+                    scratch,
+                    s,
+                    batch.rewards[i],
+                    batch.next_states[i],
+                    batch.terminated[i],
+                    hyper.alpha,
+                    hyper.gamma,
+                )
+            elif hyper.code == CODE.mc:
+                mc_update(scratch, s, batch.returns[i], hyper.alpha)
+            else:
+                raise ValueError("batch updating is defined for td0 and mc only")
+            increment[s] += scratch[s] - old
+            scratch[s] = old
+        biggest = 0.0
+        for s in range(U.shape[0]):
+            U[s] += increment[s]
+            biggest = max(biggest, abs(increment[s]))
+        if not math.isfinite(biggest):
+            return False
+        if biggest <= BATCH_TOLERANCE:
+            return True
+    return False
 
 
 @register_jitable
 def prediction_episodes(
-    algorithm: int,
-    outcome_prob: np.ndarray,
-    outcome_next: np.ndarray,
-    outcome_reward: np.ndarray,
-    outcome_terminated: np.ndarray,
-    probs: np.ndarray,
-    starts: np.ndarray,
-    alpha: float,
-    gamma: float,
-    lam: float,
-    kind: int,
-    first: int,
-    last: int,
-    record_every: int,
-    rng: np.random.Generator,
-    U: np.ndarray,
-    trace: np.ndarray,
-    returns: np.ndarray,
-    lengths: np.ndarray,
-    history: np.ndarray,
-    states: np.ndarray,
-    actions: np.ndarray,
-    rewards: np.ndarray,
-    log: np.ndarray,
-    trace_log: np.ndarray,
+    world: Outcomes, task: Task, hyper: Hyper, run: RunState, log: Log, first: int, last: int
 ) -> int:
     """Episodes ``first .. last - 1`` of one prediction run (the engine's inner loop).
 
     Args:
-        algorithm: ``TD0``, ``TD_LAMBDA`` or ``MC``.
-        outcome_*: the world's outcome arrays, shape ``(n_states, n_actions, n_outcomes)``.
-        probs: the policy's action probabilities, shape ``(n_states, n_actions)``.
-        starts: the start states to draw from uniformly (one entry: a fixed start, no draw).
-        alpha, gamma, lam, kind: the rule's parameters (lam and kind used by TD(lambda)).
+        world: the world's outcome table.
+        task: the policy and the start states.
+        hyper: the hyper-parameters (``record_every``: store U in
+            ``history[(e + 1) // record_every]`` after every ``record_every``-th episode e).
+        run: the run's arrays, carried across chunks, in place.
+        log: zero-row arrays (bulk runs record nothing).
         first, last: the episode range; a run is split into such chunks.
-        record_every: store U in ``history[(e + 1) // record_every]`` after every
-            ``record_every``-th episode e; 0 for never.
-        rng: the run's generator.
-        U, trace: shape ``(n_states,)``, carried across chunks, in place.
-        returns, lengths: shape ``(episodes,)``: each episode's summed reward and steps.
-        history: shape ``(n_records, n_states)``.
-        states, actions, rewards: episode buffers, shapes ``(max_steps + 1,)``,
-            ``(max_steps,)``, ``(max_steps,)``: their length caps each episode.
-        log, trace_log: zero-row arrays (bulk runs record nothing).
 
     Returns:
-        The first episode after which U held inf or NaN, or -1.
+        The first episode after which U held inf or NaN (or batch updating did not
+        converge), or -1.
     """
-    for episode in range(first, last):
-        start = exploring_start(starts, rng)
-        length, terminated = sample_into(
-            outcome_prob,
-            outcome_next,
-            outcome_reward,
-            outcome_terminated,
-            probs,
-            start,
-            rng,
-            states,
-            actions,
-            rewards,
-        )
-        if algorithm == TD0:
-            learn_td0(U, states, rewards, length, terminated, alpha, gamma, log)
-        elif algorithm == TD_LAMBDA:
-            learn_td_lambda(
-                U,
-                trace,
-                states,
-                rewards,
-                length,
-                terminated,
-                alpha,
-                gamma,
-                lam,
-                kind,
-                log,
-                trace_log,
-            )
+    U = run.values
+    for e in range(first, last):
+        start = exploring_start(task.starts, run.rng)
+        episode = sample_into(world, task.probs, start, run.rng, run)
+        if hyper.batch:
+            keep_for_batch(run.batch, episode, hyper.gamma)
+            if not batch_update(U, run.batch, hyper):
+                return e
         else:
-            learn_mc(U, states, rewards, length, terminated, alpha, gamma, log)
+            learn(U, run.trace, episode, hyper, log)
         total = 0.0
-        for t in range(length):
-            total += rewards[t]
-        returns[episode] = total
-        lengths[episode] = length
+        for t in range(episode.length):
+            total += episode.rewards[t]
+        run.returns[e] = total
+        run.lengths[e] = episode.length
         if not all_finite(U):
-            return episode
-        if record_every > 0 and (episode + 1) % record_every == 0:
+            return e
+        if hyper.record_every > 0 and (e + 1) % hyper.record_every == 0:
             for s in range(U.shape[0]):
-                history[(episode + 1) // record_every, s] = U[s]
+                run.history[(e + 1) // hyper.record_every, s] = U[s]
     return -1
 
 
@@ -409,23 +547,31 @@ def sample_episode(
         s0 = env.to_state(start)
     else:
         s0 = env.start_state
-    states = np.zeros(max_steps + 1, dtype=np.int64)
-    actions = np.zeros(max_steps, dtype=np.int64)
-    rewards = np.zeros(max_steps)
-    length, terminated = sample_into(
-        env.outcome_prob,
-        env.outcome_next,
-        env.outcome_reward,
-        env.outcome_terminated,
-        probs,
-        s0,
-        rng,
-        states,
-        actions,
-        rewards,
-    )
+    run = episode_buffers(env.n_states, max_steps)
+    episode = sample_into(env.outcomes, probs, s0, rng, run)
+    T = episode.length
     return Episode(
-        states[: length + 1].copy(), rewards[:length].copy(), actions[:length].copy(), terminated
+        run.states[: T + 1].copy(),
+        run.rewards[:T].copy(),
+        run.actions[:T].copy(),
+        episode.terminated,
+    )
+
+
+def episode_buffers(n_states: int, max_steps: int, rng=None) -> RunState:
+    """A ``RunState`` with only the episode buffers sized (for walk-throughs)."""
+    none = np.zeros(0)
+    return RunState(
+        rng,
+        np.zeros(n_states),
+        np.zeros(n_states),
+        none,
+        np.zeros(0, dtype=np.int32),
+        np.zeros((0, n_states)),
+        np.zeros(max_steps + 1, dtype=np.int64),
+        np.zeros(max_steps, dtype=np.int64),
+        np.zeros(max_steps),
+        empty_batch(n_states),
     )
 
 
@@ -437,7 +583,9 @@ def learn_episode(
     gamma: float,
     algorithm: str = "td0",
     lam: float | None = None,
-    trace: str = "accumulating",
+    n: int | None = None,
+    trace: str | None = None,
+    rule: Callable | None = None,
 ) -> tuple[np.ndarray, list[Update]]:
     """Learn from one episode, recording every update (for walk-throughs and widgets).
 
@@ -446,44 +594,36 @@ def learn_episode(
         episode: from ``episode_from_cells`` or ``sample_episode``.
         alpha: step size in (0, 1].
         gamma: discount factor in [0, 1].
-        algorithm: ``"td0"``, ``"td_lambda"`` or ``"mc"``.
-        lam: trace decay in [0, 1], for ``"td_lambda"`` only.
-        trace: ``"accumulating"``, ``"replacing"`` or ``"dutch"``, for ``"td_lambda"``.
+        algorithm: a prediction algorithm of ``tdlib.algorithms`` (``"td0"``,
+            ``"td_lambda"``, ``"mc"``, ``"n_step_td"``, ``"true_online_td_lambda"``).
+        lam: trace decay in [0, 1], for the lambda algorithms only.
+        n: steps of the return, for ``"n_step_td"`` only.
+        trace: ``"accumulating"`` (default), ``"replacing"`` or ``"dutch"``, for
+            ``"td_lambda"`` only.
+        rule: a function with the signature of the algorithm's rule in ``tdlib.rules``,
+            used in its place (uncompiled here).
 
     Returns:
         ``(U_after, updates)``: the utilities after the episode and one ``Update`` per
         transition, ``k = 1 .. T`` in the order the updates were made (MC: last first);
-        TD(lambda) updates carry the traces after the update, shape ``(n_states,)``.
+        the traced algorithms' updates carry the traces after the update, shape
+        ``(n_states,)``.
     """
-    code, lam, kind = check_prediction_algorithm(algorithm, lam, trace)
-    alpha, gamma = check_alpha(alpha), check_gamma(gamma)
+    entry, hyper = check_hyper(
+        algorithm, family=PREDICTION, alpha=alpha, gamma=gamma, lam=lam, n=n, trace=trace
+    )
+    loop = learn
+    if rule is not None:
+        module = sys.modules[__name__]
+        loop = loops_with_rule(module, entry, check_rule(entry, rule), compiled=False)["learn"]
     U = np.array(U, dtype=float)
     T = len(episode)
-    log = np.zeros((T, LOG_FIELDS))
-    traces = np.zeros((T if code == TD_LAMBDA else 0, U.shape[0]))
-    args = (episode.states, episode.rewards, T, episode.terminated, alpha, gamma)
-    if code == TD0:
-        learn_td0(U, *args, log)
-    elif code == TD_LAMBDA:
-        learn_td_lambda(U, np.zeros_like(U), *args[:-2], alpha, gamma, lam, kind, log, traces)
-    else:
-        learn_mc(U, *args, log)
-    updates = []
-    for k, row in enumerate(log):
-        update = logged_update(k + 1, row, traces[k].copy() if code == TD_LAMBDA else None)
-        if episode.actions is not None:  # the loops see states only; the episode has actions
-            t = T - 1 - k if code == MC else k
-            update = replace(update, action=int(episode.actions[t]))
-        updates.append(update)
+    log = Log(np.zeros((T, LOG_FIELDS)), np.zeros((T if entry.traced else 0, U.shape[0])))
+    actions = np.full(T, -1, dtype=np.int64) if episode.actions is None else episode.actions
+    trajectory = Trajectory(episode.states, actions, episode.rewards, T, episode.terminated)
+    loop(U, np.zeros_like(U), trajectory, hyper, log)
+    updates = [
+        logged_update(k + 1, row, log.traces[k].copy() if entry.traced else None)
+        for k, row in enumerate(log.rows)
+    ]
     return U, updates
-
-
-def check_prediction_algorithm(
-    algorithm: str, lam: float | None, trace: str
-) -> tuple[int, float, int]:
-    """Validate a prediction algorithm's name, lam and trace kind (``rules.check_algorithm``).
-
-    Returns:
-        ``(algorithm code, lam as float (0 when unused), trace kind code)``.
-    """
-    return check_algorithm(algorithm, ALGORITHMS, ("td_lambda",), lam, trace)

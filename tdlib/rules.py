@@ -14,56 +14,16 @@ trace a learner sees at step t already includes the visit at t (the post's 1, 0.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba.extending import register_jitable
 
-from tdlib.policies import epsilon_greedy_probability, max_value
-from tdlib.validation import check_in_range
+from tdlib.policies import epsilon_greedy_probability, greedy_action, max_value
 
 # Trace kinds, as integers for the compiled loops.
 ACCUMULATING, REPLACING, DUTCH = 0, 1, 2
 TRACE_KINDS = {"accumulating": ACCUMULATING, "replacing": REPLACING, "dutch": DUTCH}
-
-
-def check_trace(trace: str) -> int:
-    """The trace kind's code; ``ValueError`` for anything but the three names."""
-    if trace not in TRACE_KINDS:
-        raise ValueError(f"trace must be one of {sorted(TRACE_KINDS)!r}, got {trace!r}")
-    return TRACE_KINDS[trace]
-
-
-def check_algorithm(
-    algorithm: str,
-    codes: dict[str, int],
-    lambda_algorithms: tuple[str, ...],
-    lam: float | None,
-    trace: str,
-) -> tuple[int, float, int]:
-    """Validate an algorithm's name among ``codes``, its lam and its trace kind.
-
-    Args:
-        algorithm: the name the learner passed.
-        codes: name -> integer code of the family's algorithms.
-        lambda_algorithms: the names that need ``lam``; the others must leave it None.
-        lam: trace decay, in [0, 1] where needed.
-        trace: the trace kind's name.
-
-    Returns:
-        ``(algorithm code, lam as float (0 when unused), trace kind code)``.
-    """
-    if algorithm not in codes:
-        raise ValueError(f"algorithm must be one of {list(codes)!r}, got {algorithm!r}")
-    kind = check_trace(trace)
-    if algorithm in lambda_algorithms:
-        if lam is None:
-            raise ValueError(f"lam is required for {algorithm!r}: a number in [0, 1]")
-        return codes[algorithm], check_in_range("lam", lam, 0.0, 1.0), kind
-    if lam is not None:
-        raise ValueError(
-            f"lam is used only by the lambda algorithms, not by {algorithm!r}; leave it None"
-        )
-    return codes[algorithm], 0.0, kind
 
 
 @register_jitable
@@ -220,16 +180,24 @@ def q_learning_update(
     terminated: bool,
     alpha: float,
     gamma: float,
+    n_next_actions: int,
 ) -> tuple[float, float]:
     """Q-learning: bootstrap on the best action in s', whatever the agent does next.
 
     ``Q(s, a) <- Q(s, a) + alpha (r + gamma max_a' Q(s', a') - Q(s, a))``
     (Sutton & Barto 2018, eq. 6.8; the post, section Q-learning).
 
+    Args:
+        Q: action values, shape ``(n_states, n_actions)``, in place.
+        state, action, reward, next_state, terminated: the transition.
+        alpha, gamma: step size and discount.
+        n_next_actions: how many actions s' has; the max runs over ``0 .. n - 1``
+            (every action, 4, on a grid).
+
     Returns:
         ``(target, delta)``.
     """
-    target = reward + gamma * (1.0 - terminated) * max_value(Q, next_state)
+    target = reward + gamma * (1.0 - terminated) * max_value(Q, next_state, n_next_actions)
     delta = target - Q[state, action]
     Q[state, action] += alpha * delta
     return target, delta
@@ -246,18 +214,25 @@ def expected_sarsa_update(
     alpha: float,
     gamma: float,
     epsilon: float,
+    n_next_actions: int,
 ) -> tuple[float, float]:
     """Expected SARSA: bootstrap on the expected value of s' under the epsilon-greedy policy.
 
     ``Q(s, a) <- Q(s, a) + alpha (r + gamma sum_a' pi(a'|s') Q(s', a') - Q(s, a))``
     (Sutton & Barto 2018, eq. 6.9). With epsilon = 0 this is Q-learning's target.
 
+    Args:
+        epsilon: the exploration rate of the policy pi the expectation is taken under.
+        n_next_actions: how many actions s' has (the expectation runs over them).
+        the rest: as ``q_learning_update``.
+
     Returns:
         ``(target, delta)``.
     """
     expected = 0.0
-    for a in range(Q.shape[1]):
-        expected += epsilon_greedy_probability(Q, next_state, a, epsilon) * Q[next_state, a]
+    for a in range(n_next_actions):
+        pi = epsilon_greedy_probability(Q, next_state, a, n_next_actions, epsilon)
+        expected += pi * Q[next_state, a]
     target = reward + gamma * (1.0 - terminated) * expected
     delta = target - Q[state, action]
     Q[state, action] += alpha * delta
@@ -313,6 +288,7 @@ def watkins_q_lambda_update(
     gamma: float,
     lam: float,
     kind: int,
+    n_next_actions: int,
 ) -> tuple[float, float]:
     """Watkins's Q(lambda): Q-learning's TD error, traces cut after an exploratory action.
 
@@ -324,11 +300,12 @@ def watkins_q_lambda_update(
     Args:
         Q, trace: shape ``(n_states, n_actions)``, in place.
         next_action: a', the action the behaviour will take in s'.
+        n_next_actions: how many actions s' has (the max runs over them).
 
     Returns:
         ``(target, delta)``.
     """
-    best = max_value(Q, next_state)
+    best = max_value(Q, next_state, n_next_actions)
     exploratory = Q[next_state, next_action] < best
     target = reward + gamma * (1.0 - terminated) * best
     delta = target - Q[state, action]
@@ -337,6 +314,183 @@ def watkins_q_lambda_update(
     _add_traced(Q, trace, alpha * delta)
     if exploratory:
         _scale(trace, 0.0)
+    return target, delta
+
+
+@register_jitable
+def n_step_return(rewards: np.ndarray, gamma: float, bootstrap_value: float) -> float:
+    """``G = r_1 + gamma r_2 + ... + gamma^(m-1) r_m + gamma^m v`` for ``m`` rewards.
+
+    Args:
+        rewards: ``r_1 .. r_m``, shape ``(m,)``.
+        gamma: discount.
+        bootstrap_value: v, the estimate the return bootstraps on after m steps (0 when
+            the m-th step ended the episode).
+    """
+    ret = 0.0
+    discount = 1.0
+    for i in range(rewards.shape[0]):
+        ret += discount * rewards[i]
+        discount *= gamma
+    return ret + discount * bootstrap_value
+
+
+@register_jitable
+def n_step_td_update(
+    U: np.ndarray,
+    state: int,
+    rewards: np.ndarray,
+    next_state: int,
+    bootstraps: bool,
+    alpha: float,
+    gamma: float,
+) -> tuple[float, float]:
+    """n-step TD: move ``U(S_tau)`` towards the n-step return.
+
+    ``G = R_{tau+1} + gamma R_{tau+2} + ... + gamma^(m-1) R_{tau+m} + gamma^m U(S_{tau+m})``
+    with ``m = n``, or fewer rewards and no bootstrapped term when the episode ended
+    first; ``U(S_tau) <- U(S_tau) + alpha (G - U(S_tau))`` (Sutton & Barto 2018,
+    section 7.1, eq. 7.2). With n = 1 this is TD(0).
+
+    Args:
+        U: utilities, shape ``(n_states,)``, in place.
+        state: S_tau, the state updated.
+        rewards: ``R_{tau+1} .. R_{tau+m}``, shape ``(m,)``, 1 <= m <= n.
+        next_state: S_{tau+m}, the state the return bootstraps on.
+        bootstraps: False when S_{tau+m} is terminal (nothing to bootstrap).
+        alpha, gamma: step size and discount.
+
+    Returns:
+        ``(target, delta)``: G and ``G - U(S_tau)`` before the update.
+    """
+    target = n_step_return(rewards, gamma, U[next_state] if bootstraps else 0.0)
+    delta = target - U[state]
+    U[state] += alpha * delta
+    return target, delta
+
+
+@register_jitable
+def true_online_td_lambda_update(
+    U: np.ndarray,
+    trace: np.ndarray,
+    state: int,
+    reward: float,
+    next_state: int,
+    terminated: bool,
+    alpha: float,
+    gamma: float,
+    lam: float,
+    v_old: float,
+) -> tuple[float, float, float]:
+    """True online TD(lambda), tabular (one-hot features): dutch traces and the
+    correction terms that make the backward view equal the online lambda-return.
+
+    ``V = U(s)``, ``V' = U(s')`` (0 if terminal), ``delta = r + gamma V' - V``;
+    ``e <- gamma lambda e + (1 - alpha gamma lambda e(s)) x(s)``;
+    ``U <- U + alpha (delta + V - V_old) e - alpha (V - V_old) x(s)``; ``V_old <- V'``
+    (Sutton & Barto 2018, section 12.5, the box "True online TD(lambda)"; van Seijen &
+    Sutton 2014). ``x(s)`` is the one-hot vector of s.
+
+    Args:
+        U, trace: shape ``(n_states,)``, in place; both start an episode at 0 (trace)
+            and ``v_old`` at 0.
+        state, reward, next_state, terminated: the transition.
+        alpha, gamma, lam: step size, discount, trace decay.
+        v_old: V_old, the previous step's ``V'``.
+
+    Returns:
+        ``(target, delta, v_next)``: ``r + gamma V'``, the TD error, and ``V'``, the next
+        step's ``v_old``.
+    """
+    v = U[state]
+    v_next = (1.0 - terminated) * U[next_state]
+    target = reward + gamma * v_next
+    delta = target - v
+    marked = trace[state]
+    for s in range(U.shape[0]):
+        trace[s] *= gamma * lam
+    trace[state] += 1.0 - alpha * gamma * lam * marked
+    for s in range(U.shape[0]):
+        U[s] += alpha * (delta + v - v_old) * trace[s]
+    U[state] -= alpha * (v - v_old)
+    return target, delta, v_next
+
+
+@register_jitable
+def n_step_sarsa_update(
+    Q: np.ndarray,
+    state: int,
+    action: int,
+    rewards: np.ndarray,
+    next_state: int,
+    next_action: int,
+    bootstraps: bool,
+    alpha: float,
+    gamma: float,
+) -> tuple[float, float]:
+    """n-step SARSA: move ``Q(S_tau, A_tau)`` towards the n-step return on action values.
+
+    ``G = R_{tau+1} + ... + gamma^(m-1) R_{tau+m} + gamma^m Q(S_{tau+m}, A_{tau+m})``
+    (no bootstrapped term when the episode ended first);
+    ``Q(S_tau, A_tau) <- Q(S_tau, A_tau) + alpha (G - Q(S_tau, A_tau))`` (Sutton & Barto
+    2018, section 7.2, eq. 7.4). With n = 1 this is SARSA.
+
+    Args:
+        Q: action values, shape ``(n_states, n_actions)``, in place.
+        state, action: ``(S_tau, A_tau)``, the pair updated.
+        rewards: ``R_{tau+1} .. R_{tau+m}``, shape ``(m,)``.
+        next_state, next_action: ``(S_{tau+m}, A_{tau+m})``, what the return bootstraps on.
+        bootstraps: False when S_{tau+m} is terminal.
+        alpha, gamma: step size and discount.
+
+    Returns:
+        ``(target, delta)``.
+    """
+    bootstrap_value = Q[next_state, next_action] if bootstraps else 0.0
+    target = n_step_return(rewards, gamma, bootstrap_value)
+    delta = target - Q[state, action]
+    Q[state, action] += alpha * delta
+    return target, delta
+
+
+@register_jitable
+def double_q_learning_update(
+    Q: np.ndarray,
+    Q_other: np.ndarray,
+    state: int,
+    action: int,
+    reward: float,
+    next_state: int,
+    terminated: bool,
+    alpha: float,
+    gamma: float,
+    n_next_actions: int,
+    rng: np.random.Generator,
+) -> tuple[float, float]:
+    """Double Q-learning: one table picks the best next action, the other values it.
+
+    ``a* = argmax_a Q(s', a)``; ``Q(s, a) <- Q(s, a) + alpha (r + gamma Q_other(s', a*) -
+    Q(s, a))``. The loop flips a fair coin each step to decide which of the two tables
+    is ``Q`` (Sutton & Barto 2018, section 6.7, eq. 6.10; van Hasselt 2010). Picking
+    and valuing with independent estimates removes the maximization bias.
+
+    Args:
+        Q: the table updated, shape ``(n_states, n_actions)``, in place.
+        Q_other: the other table, which values ``a*`` (read only).
+        state, action, reward, next_state, terminated: the transition.
+        alpha, gamma: step size and discount.
+        n_next_actions: how many actions s' has.
+        rng: breaks ties in the argmax (one draw, only on a tie).
+
+    Returns:
+        ``(target, delta)``.
+    """
+    bootstrap_value = 0.0
+    if not terminated:
+        bootstrap_value = Q_other[next_state, greedy_action(Q, next_state, n_next_actions, rng)]
+    target = reward + gamma * bootstrap_value
+    delta = target - Q[state, action]
+    Q[state, action] += alpha * delta
     return target, delta
 
 
@@ -371,6 +525,15 @@ def _add_traced(table: np.ndarray, trace: np.ndarray, step: float) -> None:
     LOG_NEW,
 ) = range(10)
 LOG_FIELDS = 10
+
+
+class Log(NamedTuple):
+    """Where an episode loop records its updates, for walk-throughs: ``rows``, shape
+    ``(T, LOG_FIELDS)`` (columns ``LOG_*``), and ``traces``, the traces after each
+    update, shape ``(T, *table_shape)``. Zero rows record nothing (bulk runs)."""
+
+    rows: np.ndarray
+    traces: np.ndarray
 
 
 @register_jitable

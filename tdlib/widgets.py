@@ -15,6 +15,7 @@ import ipywidgets as widgets
 import numpy as np
 from matplotlib.figure import Figure
 
+from tdlib.algorithms import BY_NAME, CONTROL, PREDICTION, check_hyper, names
 from tdlib.control import record_episode
 from tdlib.plotting import GridView, QView
 from tdlib.prediction import Episode, learn_episode
@@ -175,6 +176,7 @@ class PredictionStepThrough(StepThrough):
         trace: ``"accumulating"``, ``"replacing"`` or ``"dutch"`` (``"td_lambda"``).
         U0: utilities before the episode, shape ``(n_states,)``; default zeros.
         decimals: digits printed in each cell.
+        rule: a learner's function in place of the algorithm's rule (``tdlib.rules``).
 
     Attributes:
         step_button, back_button, reset_button, play, speed, k_slider, alpha_slider,
@@ -194,13 +196,19 @@ class PredictionStepThrough(StepThrough):
         alpha: float = 0.1,
         gamma: float = 0.9,
         lam: float | None = None,
-        trace: str = "accumulating",
+        trace: str | None = None,
         U0: np.ndarray | None = None,
         decimals: int = 5,
+        rule=None,
     ) -> None:
-        if algorithm not in ("td0", "td_lambda"):
-            raise ValueError(f"algorithm must be 'td0' or 'td_lambda', got {algorithm!r}")
+        _check_step_through(algorithm, PREDICTION)
+        if lam is None and "lam" in BY_NAME[algorithm].takes:
+            lam = 0.5
+        entry, _ = check_hyper(
+            algorithm, family=PREDICTION, alpha=alpha, gamma=gamma, lam=lam, trace=trace
+        )
         self.env, self.episode, self.algorithm, self.trace_kind = env, episode, algorithm, trace
+        self.traced, self.rule = entry.traced, rule
         self.U0 = np.zeros(env.n_states) if U0 is None else np.array(U0, dtype=float)
         controls = self._build_controls(len(episode))
         self.alpha_slider = widgets.FloatSlider(
@@ -210,10 +218,10 @@ class PredictionStepThrough(StepThrough):
             value=check_gamma(gamma), min=0.0, max=1.0, step=0.01, description="gamma"
         )
         sliders = [self.alpha_slider, self.gamma_slider]
-        traced = algorithm == "td_lambda"
+        traced = entry.traced
         if traced:
             self.lam_slider = widgets.FloatSlider(
-                value=0.5 if lam is None else lam, min=0.0, max=1.0, step=0.05, description="lambda"
+                value=lam, min=0.0, max=1.0, step=0.05, description="lambda"
             )
             sliders.append(self.lam_slider)
         for slider in sliders:
@@ -240,9 +248,9 @@ class PredictionStepThrough(StepThrough):
     def _replay(self) -> None:
         """Recompute the records with the sliders' values through ``learn_episode``, then redraw."""
         self.alpha, self.gamma = self.alpha_slider.value, self.gamma_slider.value
-        extra = {}
-        if self.algorithm == "td_lambda":
-            extra = {"lam": self.lam_slider.value, "trace": self.trace_kind}
+        extra = {"rule": self.rule}
+        if self.traced:
+            extra.update(lam=self.lam_slider.value, trace=self.trace_kind)
 
         def learn(episode: Episode) -> tuple[np.ndarray, list[Update]]:
             return learn_episode(
@@ -260,7 +268,7 @@ class PredictionStepThrough(StepThrough):
             [learn(self.episode.first(k))[0] for k in range(len(self.episode) + 1)]
         )
         self.view.limit = max(1e-9, float(np.abs(self.values).max()))
-        if self.algorithm == "td_lambda":
+        if self.traced:
             self.trace_view.limit = max(1.0, max(float(u.trace.max()) for u in self.updates))
         self._show()
 
@@ -274,13 +282,13 @@ class PredictionStepThrough(StepThrough):
                 "<b>Press Step</b> to apply the first update, "
                 "U(s) &larr; U(s) + &alpha; (r + &gamma; U(s') &minus; U(s))."
             )
-            if self.algorithm == "td_lambda":
+            if self.traced:
                 self.trace_view.update(np.zeros(env.n_states))
         else:
             update = self.updates[k - 1]
             # TD(0) ignores the states already left behind; TD(lambda) does not: no shading.
             left_behind = set(states[: k - 1].tolist()) - {update.state, update.next_state}
-            shaded = left_behind if self.algorithm == "td0" else ()
+            shaded = () if self.traced else left_behind
             self.view.update(
                 self.values[k], highlight=update.state, shaded=shaded, path=states[: k + 1]
             )
@@ -292,7 +300,7 @@ class PredictionStepThrough(StepThrough):
     def _arithmetic_html(self, update: Update, k: int) -> str:
         next_value = self.values[k - 1][update.next_state]
         end = " (terminal: nothing to bootstrap)" if update.terminated else ""
-        if self.algorithm == "td0":
+        if not self.traced:
             line = td0_arithmetic(self.env, update, self.alpha, self.gamma, next_value)
             return (
                 f"<code style='font-size:110%'>{html.escape(line)}</code><br>"
@@ -384,22 +392,22 @@ def bootstrapped_term(update: Update, gamma: float) -> float | None:
 
 
 def control_arithmetic(env, update: Update, algorithm: str, alpha: float, gamma: float) -> str:
-    """A SARSA, Expected SARSA or Q-learning update written out with its numbers.
+    """A one-step control update written out with its numbers.
 
     ``Q((1,1),UP) <- 0.0 + 0.5 * (-0.04 + 0.9 * Q((1,2),RIGHT)=0.0 - 0.0) = -0.02`` where the
-    bootstrapped term reads, by algorithm, ``Q(s',a')``, ``E_pi[Q(s',a)]`` or
-    ``max_a Q(s',a)``, followed by its value when the update was made.
+    bootstrapped term is the table's ``term`` for the algorithm (``Q(s',a')``,
+    ``E_pi[Q(s',a)]``, ``max_a Q(s',a)``), followed by its value when the update was made.
     """
     bootstrap = bootstrapped_term(update, gamma)
     value = "" if bootstrap is None else f"={_term(bootstrap)}"
     if update.terminated:
         term = "0.0 (terminal)"
-    elif algorithm == "sarsa":
-        term = f"{_pair_name(env, update.next_state, update.next_action)}{value}"
-    elif algorithm == "expected_sarsa":
-        term = f"E_pi[Q({_cell_name(env, update.next_state)},a)]{value}"
     else:
-        term = f"max_a Q({_cell_name(env, update.next_state)},a){value}"
+        action = "" if update.next_action is None else ACTION_NAMES[update.next_action]
+        term = BY_NAME[algorithm].term.format(
+            next=_cell_name(env, update.next_state), next_action=action
+        )
+        term += value
     return (
         f"{_pair_name(env, update.state, update.action)} <- {format_number(update.old_value)} + "
         f"{format_number(alpha)} * ({format_number(update.reward)} + "
@@ -409,7 +417,8 @@ def control_arithmetic(env, update: Update, algorithm: str, alpha: float, gamma:
 
 
 class ControlStepThrough(StepThrough):
-    """Step through SARSA, Expected SARSA or Q-learning updates, episode after episode.
+    """Step through one-step control updates (SARSA, Expected SARSA, Q-learning: the
+    table's control algorithms with a step-through), episode after episode.
 
     Each position k shows Q after update k (four values per cell, the greedy arrow), the
     state-action pair just updated framed, the tuple (s, a, r, s', a') and the update
@@ -422,6 +431,7 @@ class ControlStepThrough(StepThrough):
         env: the world.
         algorithm: ``"sarsa"``, ``"expected_sarsa"`` or ``"q_learning"``.
         alpha, gamma, epsilon: the parameters.
+        rule: a learner's function in place of the algorithm's rule (``tdlib.rules``).
         behaviour: a fixed behaviour policy mu (an action per state), else epsilon-greedy on Q.
         Q0: action values before the first episode, default zeros.
         seed: episode i is drawn from ``np.random.default_rng([seed, i])``.
@@ -442,12 +452,20 @@ class ControlStepThrough(StepThrough):
         seed: int = 0,
         exploring_starts: bool = True,
         max_steps: int = 100,
+        rule=None,
     ) -> None:
-        if algorithm not in ("sarsa", "expected_sarsa", "q_learning"):
-            raise ValueError(
-                f"algorithm must be 'sarsa', 'expected_sarsa' or 'q_learning', got {algorithm!r}"
-            )
+        _check_step_through(algorithm, CONTROL)
+        check_hyper(
+            algorithm,
+            family=CONTROL,
+            alpha=alpha,
+            gamma=gamma,
+            epsilon=epsilon,
+            behaviour=behaviour,
+            max_steps=max_steps,
+        )
         self.env, self.algorithm, self.behaviour, self.seed = env, algorithm, behaviour, seed
+        self.rule = rule
         self.exploring_starts, self.max_steps, self.gamma = (
             exploring_starts,
             max_steps,
@@ -493,6 +511,7 @@ class ControlStepThrough(StepThrough):
             rng=np.random.default_rng([self.seed, self.episode_index]),
             exploring_starts=self.exploring_starts,
             max_steps=max_steps,
+            rule=self.rule,
         )
 
     def _replay(self) -> None:
@@ -543,7 +562,7 @@ class ControlStepThrough(StepThrough):
             f"r = {format_number(update.reward)}, s' = {_cell_name(env, update.next_state)}, "
             f"a' = {nxt}"
         ]
-        if self.algorithm == "q_learning" and not update.terminated:
+        if BY_NAME[self.algorithm].term.startswith("max") and not update.terminated:
             Q = self.values[k]
             greedy = [
                 ACTION_NAMES[a]
@@ -570,4 +589,13 @@ class ControlStepThrough(StepThrough):
         return (
             "<table><tr><th>k</th><th>s</th><th>a</th><th>r</th><th>s'</th><th>a'</th>"
             f"<th>new Q(s,a)</th></tr>{rows}</table>"
+        )
+
+
+def _check_step_through(algorithm: object, family: str) -> None:
+    allowed = names(family, step_through=True)
+    if algorithm not in allowed:
+        raise ValueError(
+            f"algorithm must be one of {list(allowed)!r} (the {family} algorithms with a "
+            f"step-through), got {algorithm!r}"
         )

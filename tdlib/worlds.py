@@ -13,12 +13,12 @@ picture; the obstacle, cliff cells and the terminals are boolean masks (``env.ob
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba.extending import register_jitable
 
-from tdlib.validation import check_in_range, check_index
+from tdlib.validation import check_in_range, check_index, check_positive_int
 
 UP, RIGHT, DOWN, LEFT = 0, 1, 2, 3
 ACTION_NAMES = ("UP", "RIGHT", "DOWN", "LEFT")
@@ -31,7 +31,180 @@ _PERPENDICULAR = ((LEFT, RIGHT), (UP, DOWN), (RIGHT, LEFT), (DOWN, UP))
 MAP_FREE, MAP_START, MAP_OBSTACLE = ".", "S", "#"
 
 
-class GridWorld:
+class Outcomes(NamedTuple):
+    """A world's transition table as arrays, the bundle the compiled loops take.
+
+    ``prob``, ``next_state``, ``reward``, ``reward_sd`` and ``terminated`` have shape
+    ``(n_states, n_actions, n_outcomes)``, zero-padded; outcome i of ``(s, a)`` happens
+    with ``prob[s, a, i]``, leads to ``next_state[s, a, i]`` and pays ``reward[s, a, i]``
+    plus, where ``reward_sd`` is above 0, Normal(0, ``reward_sd``) noise. ``n_actions``,
+    shape ``(n_states,)``: state s has the actions ``0 .. n_actions[s] - 1``.
+    """
+
+    prob: np.ndarray
+    next_state: np.ndarray
+    reward: np.ndarray
+    reward_sd: np.ndarray
+    terminated: np.ndarray
+    n_actions: np.ndarray
+
+
+class TabularWorld:
+    """A finite world given by its transition table, with Gymnasium's environment interface.
+
+    The base of every world of the course: ``GridWorld`` builds its table from a map,
+    ``maximization_bias`` writes it out. Subclasses set the attributes below and call
+    ``_tabulate_outcomes()``.
+
+    Attributes:
+        n_states, n_actions: sizes (``n_actions``: the most actions any state has).
+        P: ``P[s][a] = [(prob, next_state, reward, terminated), ...]`` (Gymnasium's
+            toy-text table) for ``a`` in ``range(len(P[s]))``: a state may have fewer
+            actions than ``n_actions``. A random reward is listed by its mean.
+        reward_sd: standard deviation of the reward of each ``(s, a)``, shape
+            ``(n_states, n_actions)`` (0: deterministic).
+        terminal: mask of the terminal states, shape ``(n_states,)``.
+        start_state: the state an episode starts in, unless it explores.
+        outcomes: the table as an ``Outcomes`` bundle, for the loops that numba compiles.
+        np_random: the generator ``reset`` / ``step`` draw from.
+    """
+
+    n_actions: int
+    n_states: int
+    P: list
+    terminal: np.ndarray
+    start_state: int
+    max_steps: int = 1000
+
+    @property
+    def blocked(self) -> np.ndarray:
+        """Mask of the states the agent is never in (none, unless a subclass has some)."""
+        return np.zeros(self.n_states, dtype=bool)
+
+    @property
+    def nonterminal(self) -> np.ndarray:
+        """Mask of the states an episode can be in: neither terminal nor blocked."""
+        return ~self.terminal & ~self.blocked
+
+    @property
+    def nonterminal_states(self) -> np.ndarray:
+        """The states an episode can be in, ascending, shape ``(n_nonterminal,)``."""
+        return np.flatnonzero(self.nonterminal)
+
+    @property
+    def n_actions_at(self) -> np.ndarray:
+        """How many actions each state has, shape ``(n_states,)``: state s has the
+        actions ``0 .. n_actions_at[s] - 1``."""
+        return self.outcomes.n_actions
+
+    @property
+    def action_mask(self) -> np.ndarray:
+        """Which actions each state has, shape ``(n_states, n_actions)``."""
+        return np.arange(self.n_actions) < self.n_actions_at[:, None]
+
+    def start_candidates(self, exploring_starts: bool) -> np.ndarray:
+        """The states an episode may start in: all non-terminal states with exploring
+        starts, else the start state; int64, for ``exploring_start`` and the engine."""
+        if exploring_starts:
+            return self.nonterminal_states
+        return np.array([self.start_state], dtype=np.int64)
+
+    def _tabulate_outcomes(self, reward_sd: np.ndarray | None = None) -> None:
+        """Build ``outcomes`` (and the ``outcome_*`` arrays ``tdlib.dp`` reads) from ``P``."""
+        k = max(len(outs) for row in self.P for outs in row)
+        shape = (self.n_states, self.n_actions, k)
+        self.reward_sd = (
+            np.zeros((self.n_states, self.n_actions)) if reward_sd is None else reward_sd
+        )
+        self.outcome_prob = np.zeros(shape)
+        self.outcome_next = np.zeros(shape, dtype=np.int64)
+        self.outcome_reward = np.zeros(shape)
+        self.outcome_terminated = np.zeros(shape, dtype=np.bool_)
+        for s, row in enumerate(self.P):
+            for a, outs in enumerate(row):
+                for i, (p, n, r, t) in enumerate(outs):
+                    self.outcome_prob[s, a, i] = p
+                    self.outcome_next[s, a, i] = n
+                    self.outcome_reward[s, a, i] = r
+                    self.outcome_terminated[s, a, i] = t
+                self.outcome_next[s, a, len(outs) :] = outs[-1][1]
+        self.outcomes = Outcomes(
+            self.outcome_prob,
+            self.outcome_next,
+            self.outcome_reward,
+            np.repeat(self.reward_sd[:, :, None], k, axis=2),
+            self.outcome_terminated,
+            np.array([len(row) for row in self.P], dtype=np.int64),
+        )
+
+    def _info(self, state: int) -> dict[str, Any]:
+        return {}
+
+    def _start_option(self, start: Any) -> int:
+        return check_index("start", start, self.n_states)
+
+    # ------------------------------------------------------------ Gymnasium API
+    def reset(
+        self, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[int, dict[str, Any]]:
+        """Start an episode.
+
+        Args:
+            seed: reseeds ``env.np_random`` (a ``np.random.Generator``) when given.
+            options: ``{"exploring_starts": True}`` draws the start uniformly among the
+                non-terminal states; ``{"start": ...}`` starts there (a grid takes a
+                cell ``(x, y)``, other worlds a state). Default: the start state.
+
+        Returns:
+            ``(state, info)``; a grid's ``info`` is ``{"cell": (x, y)}``.
+        """
+        if seed is not None:
+            self.np_random = np.random.default_rng(seed)
+        options = dict(options or {})
+        unknown = set(options) - {"exploring_starts", "start"}
+        if unknown:
+            raise ValueError(
+                f"options may hold 'exploring_starts' and 'start', got {sorted(unknown)!r}"
+            )
+        if options.get("exploring_starts"):
+            state = int(exploring_start(self.nonterminal_states, self.np_random))
+        elif options.get("start") is not None:
+            state = self._start_option(options["start"])
+            if self.terminal[state]:
+                raise ValueError(f"start {options['start']!r} is a terminal state")
+        else:
+            state = self.start_state
+        self._state, self._elapsed = state, 0
+        return state, self._info(state)
+
+    def step(self, action: int) -> tuple[int, float, bool, bool, dict[str, Any]]:
+        """Take ``action`` and sample the outcome with ``env.np_random``.
+
+        Returns:
+            ``(state, reward, terminated, truncated, info)``.
+
+        Raises:
+            ValueError: for an action the current state does not have, or a step before
+                ``reset`` or after the episode ended.
+        """
+        if self._state is None:
+            raise ValueError("step() called before reset(); call env.reset() first")
+        action = check_index("action", action, int(self.n_actions_at[self._state]))
+        if self.terminal[self._state] or self._elapsed >= self.max_steps:
+            raise ValueError(
+                f"step() called after the episode ended (in state {self._state}, "
+                f"after {self._elapsed} steps); call env.reset() first"
+            )
+        nxt, reward, terminated = sample_transition(
+            self.outcomes, self._state, action, self.np_random
+        )
+        self._state = int(nxt)
+        self._elapsed += 1
+        truncated = not terminated and self._elapsed >= self.max_steps
+        return self._state, float(reward), bool(terminated), truncated, self._info(self._state)
+
+
+class GridWorld(TabularWorld):
     """A grid world built from a text map, with Gymnasium's environment interface.
 
     Description:
@@ -163,26 +336,9 @@ class GridWorld:
         return divmod(check_index("state", state, self.n_states), self.n_cols)
 
     @property
-    def nonterminal(self) -> np.ndarray:
-        """Mask of the states an episode can be in: neither terminal nor blocked."""
-        return ~self.terminal & ~self.blocked
-
-    def start_candidates(self, exploring_starts: bool) -> np.ndarray:
-        """The states an episode may start in: all non-terminal states with exploring
-        starts, else the map's ``S``; int64, for ``exploring_start`` and the engine."""
-        if exploring_starts:
-            return self.nonterminal_states
-        return np.array([self.start_state], dtype=np.int64)
-
-    @property
     def blocked(self) -> np.ndarray:
         """Mask of the cells the agent is never in: the obstacle and cliff cells."""
         return self.obstacle | self.cliff
-
-    @property
-    def nonterminal_states(self) -> np.ndarray:
-        """The states an episode can be in, ascending, shape ``(n_nonterminal,)``."""
-        return np.flatnonzero(self.nonterminal)
 
     # ------------------------------------------------------------------ dynamics
     def _move(self, state: int, action: int) -> int:
@@ -222,87 +378,11 @@ class GridWorld:
             return prob, self.start_state, reward, False
         return prob, cell, reward, bool(self.terminal[cell])
 
-    def _tabulate_outcomes(self) -> None:
-        k = max(len(outs) for row in self.P for outs in row)
-        shape = (self.n_states, self.n_actions, k)
-        self.outcome_prob = np.zeros(shape)
-        self.outcome_next = np.zeros(shape, dtype=np.int64)
-        self.outcome_reward = np.zeros(shape)
-        self.outcome_terminated = np.zeros(shape, dtype=np.bool_)
-        for s, row in enumerate(self.P):
-            for a, outs in enumerate(row):
-                for i, (p, n, r, t) in enumerate(outs):
-                    self.outcome_prob[s, a, i] = p
-                    self.outcome_next[s, a, i] = n
-                    self.outcome_reward[s, a, i] = r
-                    self.outcome_terminated[s, a, i] = t
-                self.outcome_next[s, a, len(outs) :] = outs[-1][1]
+    def _info(self, state: int) -> dict[str, Any]:
+        return {"cell": self.to_cell(state)}
 
-    # ------------------------------------------------------------ Gymnasium API
-    def reset(
-        self, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[int, dict[str, Any]]:
-        """Start an episode.
-
-        Args:
-            seed: reseeds ``env.np_random`` (a ``np.random.Generator``) when given.
-            options: ``{"exploring_starts": True}`` draws the start uniformly among the
-                non-terminal states; ``{"start": (x, y)}`` starts in that cell. Default:
-                the map's ``S`` cell.
-
-        Returns:
-            ``(state, info)`` with ``info = {"cell": (x, y)}``.
-        """
-        if seed is not None:
-            self.np_random = np.random.default_rng(seed)
-        options = dict(options or {})
-        unknown = set(options) - {"exploring_starts", "start"}
-        if unknown:
-            raise ValueError(
-                f"options may hold 'exploring_starts' and 'start', got {sorted(unknown)!r}"
-            )
-        if options.get("exploring_starts"):
-            state = int(exploring_start(self.nonterminal_states, self.np_random))
-        elif options.get("start") is not None:
-            state = self.to_state(options["start"])
-            if self.terminal[state]:
-                raise ValueError(f"start {options['start']!r} is a terminal cell")
-        else:
-            state = self.start_state
-        self._state, self._elapsed = state, 0
-        return state, {"cell": self.to_cell(state)}
-
-    def step(self, action: int) -> tuple[int, float, bool, bool, dict[str, Any]]:
-        """Take ``action`` and sample the outcome with ``env.np_random``.
-
-        Returns:
-            ``(state, reward, terminated, truncated, info)`` with ``info = {"cell": (x, y)}``.
-
-        Raises:
-            ValueError: for an action outside ``[0, 3]``, or a step before ``reset`` or
-                after the episode ended.
-        """
-        action = check_index("action", action, self.n_actions)
-        if self._state is None:
-            raise ValueError("step() called before reset(); call env.reset() first")
-        if self.terminal[self._state] or self._elapsed >= self.max_steps:
-            raise ValueError(
-                f"step() called after the episode ended (in cell {self.to_cell(self._state)}, "
-                f"after {self._elapsed} steps); call env.reset() first"
-            )
-        nxt, reward, terminated = sample_transition(
-            self.outcome_prob,
-            self.outcome_next,
-            self.outcome_reward,
-            self.outcome_terminated,
-            self._state,
-            action,
-            self.np_random.random(),
-        )
-        self._state = int(nxt)
-        self._elapsed += 1
-        truncated = not terminated and self._elapsed >= self.max_steps
-        return self._state, float(reward), bool(terminated), truncated, {"cell": self.to_cell(nxt)}
+    def _start_option(self, start: Any) -> int:
+        return self.to_state(start)
 
     # ------------------------------------------------------------------- text
     def render(self, state: int | None = None) -> str:
@@ -374,38 +454,45 @@ class GridWorld:
         )
 
 
+def check_world(env: object) -> TabularWorld:
+    """``env`` if it is a tdlib world; ``ValueError`` naming what it got otherwise."""
+    if not isinstance(env, TabularWorld):
+        raise ValueError(
+            "env must be a tdlib world (tdlib.worlds.cleaning_robot(), random_walk(), "
+            f"cliff_walking(), maximization_bias() or a GridWorld), got {env!r}"
+        )
+    return env
+
+
 @register_jitable(inline="always")
 def sample_transition(
-    outcome_prob: np.ndarray,
-    outcome_next: np.ndarray,
-    outcome_reward: np.ndarray,
-    outcome_terminated: np.ndarray,
-    state: int,
-    action: int,
-    u: float,
+    world: Outcomes, state: int, action: int, rng: np.random.Generator
 ) -> tuple[int, float, bool]:
-    """Pick the outcome of ``(state, action)`` by inverting the cumulative probabilities at
-    the uniform draw ``u`` in [0, 1). Plain numpy and scalars, so numba compiles it.
+    """Sample the outcome of ``(state, action)``: one uniform draw inverted through the
+    cumulative probabilities, and one normal draw only where the reward is random.
+
+    Plain numpy and scalars, so numba compiles it; compiled and uncompiled calls draw the
+    same numbers.
 
     Args:
-        outcome_*: the world's outcome arrays, shape ``(n_states, n_actions, n_outcomes)``.
+        world: the world's ``Outcomes``.
         state, action: where the agent is and what it does.
-        u: one uniform draw.
+        rng: the generator.
 
     Returns:
         ``(next_state, reward, terminated)``.
     """
-    k = outcome_prob.shape[2]
+    u = rng.random()
+    k = world.prob.shape[2]
     cumulative = 0.0
     for i in range(k):
-        cumulative += outcome_prob[state, action, i]
+        cumulative += world.prob[state, action, i]
         if u < cumulative or i == k - 1:
-            return (
-                outcome_next[state, action, i],
-                outcome_reward[state, action, i],
-                outcome_terminated[state, action, i],
-            )
-    return outcome_next[state, action, 0], outcome_reward[state, action, 0], True  # k == 0
+            reward = world.reward[state, action, i]
+            if world.reward_sd[state, action, i] > 0.0:
+                reward += world.reward_sd[state, action, i] * rng.standard_normal()
+            return world.next_state[state, action, i], reward, world.terminated[state, action, i]
+    return world.next_state[state, action, 0], world.reward[state, action, 0], True  # k == 0
 
 
 @register_jitable(inline="always")
@@ -520,3 +607,72 @@ def cliff_walking() -> GridWorld:
         cliffs={"C": -100.0},
         name="cliff walking",
     )
+
+
+def maximization_bias(n_actions: int = 10, mean: float = -0.1, sd: float = 1.0) -> TabularWorld:
+    """Sutton & Barto's maximization-bias world (2018, Example 6.7, Figure 6.5).
+
+    Description:
+        Episodes start in A, which has two actions: ``RIGHT_OF_A`` ends the episode with
+        reward 0; ``LEFT_OF_A`` moves to B with reward 0. B has ``n_actions`` actions,
+        each ending the episode with a reward drawn from Normal(``mean``, ``sd``). With
+        ``mean < 0`` going left is worse, yet Q-learning's max over B's noisy estimates
+        makes it look better at first.
+
+    Actions:
+        A: ``LEFT_OF_A = 0``, ``RIGHT_OF_A = 1``; B: ``0 .. n_actions - 1``, all ending
+        the episode. ``env.n_actions_at`` gives each state's count.
+
+    Observations:
+        ``0`` the left end (terminal), ``1`` B, ``2`` A, ``3`` the right end (terminal),
+        laid out as in the book's figure; ``env.state_names`` names them.
+
+    Rewards:
+        0, except B's actions: Normal(``mean``, ``sd``).
+
+    Episode end:
+        On reaching either end: an episode lasts 1 step (right) or 2 (left).
+
+    Arguments:
+        n_actions: B's number of actions, >= 1.
+        mean, sd: the normal distribution of B's rewards (sd >= 0).
+    """
+    n_actions = check_positive_int("n_actions", n_actions)
+    mean = check_in_range("mean", mean, -1e6, 1e6)
+    sd = check_in_range("sd", sd, 0.0, 1e6)
+    return MaximizationBias(n_actions, mean, sd)
+
+
+LEFT_OF_A, RIGHT_OF_A = 0, 1
+
+
+class MaximizationBias(TabularWorld):
+    """The world of ``maximization_bias``; build it with that function."""
+
+    LEFT_END, B, A, RIGHT_END = 0, 1, 2, 3
+    state_names = ("left end", "B", "A", "right end")
+
+    def __init__(self, n_actions: int, mean: float, sd: float) -> None:
+        self.name = "maximization bias"
+        self.mean, self.sd = mean, sd
+        self.n_states, self.n_actions = 4, max(2, n_actions)
+        self.terminal = np.array([True, False, False, True])
+        self.start_state = self.A
+        self.P = [
+            [[(1.0, self.LEFT_END, 0.0, True)] for _ in range(self.n_actions)],
+            [[(1.0, self.LEFT_END, mean, True)] for _ in range(n_actions)],
+            [[(1.0, self.B, 0.0, False)], [(1.0, self.RIGHT_END, 0.0, True)]],
+            [[(1.0, self.RIGHT_END, 0.0, True)] for _ in range(self.n_actions)],
+        ]
+        reward_sd = np.zeros((self.n_states, self.n_actions))
+        reward_sd[self.B, :n_actions] = sd
+        self._tabulate_outcomes(reward_sd)
+        self.np_random = np.random.default_rng()
+        self._state: int | None = None
+        self._elapsed = 0
+
+    def __repr__(self) -> str:
+        return (
+            f"maximization_bias(n_actions={int(self.n_actions_at[self.B])}, "
+            f"mean={self.mean}, sd={self.sd})"
+        )

@@ -1,6 +1,7 @@
 import numpy as np
 import pytest
 
+from tdlib.algorithms import BY_NAME, CONTROL, names
 from tdlib.control import record_episode
 from tdlib.worlds import cleaning_robot
 
@@ -10,17 +11,16 @@ def env():
     return cleaning_robot()
 
 
-@pytest.mark.parametrize(
-    "algorithm", ["sarsa", "expected_sarsa", "q_learning", "sarsa_lambda", "watkins_q_lambda"]
-)
+@pytest.mark.parametrize("algorithm", [a for a in names(CONTROL) if BY_NAME[a].tables == 1])
 def test_record_episode_is_consistent(env, algorithm):
-    lam = 0.8 if "lambda" in algorithm else None
+    takes = BY_NAME[algorithm].takes
     kw = {
         "algorithm": algorithm,
         "alpha": 0.5,
         "gamma": 0.9,
         "epsilon": 0.2,
-        "lam": lam,
+        "lam": 0.8 if "lam" in takes else None,
+        "n": 1 if "n" in takes else None,
         "exploring_starts": True,
     }
     Q, updates = record_episode(env, np.zeros((12, 4)), rng=np.random.default_rng(4), **kw)
@@ -45,7 +45,7 @@ def test_record_episode_is_consistent(env, algorithm):
 
 def test_record_episode_rejects_bad_arguments(env):
     rng = np.random.default_rng(0)
-    with pytest.raises(ValueError, match="algorithm must be one of"):
+    with pytest.raises(ValueError, match="algorithm must be a control algorithm, one of"):
         record_episode(env, np.zeros((12, 4)), algorithm="td0", alpha=0.1, gamma=0.9, rng=rng)
     with pytest.raises(ValueError, match=r"Q must have shape \(12, 4\)"):
         record_episode(env, np.zeros(12), algorithm="sarsa", alpha=0.1, gamma=0.9, rng=rng)

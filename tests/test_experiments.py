@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from tdlib import dp, experiments
+from tdlib.algorithms import BY_NAME, users
 from tdlib.experiments import (
     ALGORITHMS,
     PREDICTION_ALGORITHMS,
@@ -23,13 +24,17 @@ def env():
 
 
 def arguments(env, algorithm, **extra):
+    """Arguments every algorithm of the table runs with (read from its entry)."""
     kw = {"alpha": 0.1, "gamma": 0.9, "exploring_starts": True}
+    takes = BY_NAME[algorithm].takes
     if algorithm in PREDICTION_ALGORITHMS:
         kw["policy"] = optimal_policy(env)
     else:
         kw["epsilon"] = 0.1
-    if "lambda" in algorithm:
+    if "lam" in takes:
         kw["lam"] = 0.7
+    if "n" in takes:
+        kw["n"] = 3
     return {**kw, **extra}
 
 
@@ -50,7 +55,7 @@ def test_compiled_and_uncompiled_agree_bit_for_bit(env, algorithm):
 
 
 @pytest.mark.parametrize("trace", ["replacing", "dutch"])
-@pytest.mark.parametrize("algorithm", ["td_lambda", "sarsa_lambda", "watkins_q_lambda"])
+@pytest.mark.parametrize("algorithm", users("trace"))
 def test_trace_kinds_agree_bit_for_bit(env, algorithm, trace):
     kw = arguments(env, algorithm, episodes=60, runs=1, seed=3, trace=trace)
     assert_same(run(algorithm, env, **kw), run(algorithm, env, compiled=False, **kw))
@@ -231,11 +236,21 @@ def test_rms_error_and_mean_band():
 @pytest.mark.parametrize(
     ("algorithm", "kwargs", "message"),
     [
-        ("td3", {}, "algorithm must be one of .*'td0'.*'watkins_q_lambda'"),
+        ("td3", {}, "algorithm must be an algorithm, one of .*'td0'.*'double_q_learning'"),
         ("td_lambda", {"lam": 1.5}, r"lam must be in \[0, 1\], got 1.5"),
         ("td_lambda", {"lam": None}, "lam is required"),
         ("sarsa_lambda", {"lam": None}, "lam is required"),
-        ("sarsa", {"lam": 0.5}, "lam is used only by the lambda algorithms"),
+        ("sarsa", {"lam": 0.5}, "lam is used only by 'td_lambda', .*, not by 'sarsa'"),
+        ("sarsa", {"n": 2}, "n is used only by 'n_step_td', 'n_step_sarsa', not by 'sarsa'"),
+        ("n_step_td", {"n": 0}, "n must be an integer >= 1, got 0"),
+        ("n_step_sarsa", {"n": None}, "n is required for 'n_step_sarsa'"),
+        ("td0", {"epsilon": 0.1}, "epsilon is used only by 'sarsa', .*, not by 'td0'"),
+        ("q_learning", {"batch": True}, "batch is used only by 'td0', 'mc', not by 'q_learning'"),
+        ("td0", {"seed": "abc"}, "seed must be a non-negative integer or None, got 'abc'"),
+        ("td0", {"seed": -1}, "seed must be a non-negative integer or None, got -1"),
+        ("td0", {"seed": 1.5}, "seed must be a non-negative integer or None"),
+        ("td0", {"workers": 0}, "workers must be an integer >= 1, got 0"),
+        ("q_learning", {"behaviour": np.full(12, 4)}, r"behaviour\[0\] = 4 is not an action"),
         ("sarsa", {"epsilon": 1.2}, r"epsilon must be in \[0, 1\], got 1.2"),
         ("td0", {"policy": np.zeros(5, dtype=int)}, r"policy must have shape \(12,\)"),
         ("td0", {"policy": None}, "pass policy="),
@@ -244,7 +259,8 @@ def test_rms_error_and_mean_band():
         ("sarsa", {"episodes": 0}, "episodes must be an integer >= 1, got 0"),
         ("sarsa", {"runs": 0}, "runs must be an integer >= 1"),
         ("sarsa", {"alpha": 1.5}, r"alpha must be in \(0, 1\]"),
-        ("sarsa", {"trace": "dutch"}, "trace is used only by the lambda algorithms"),
+        ("sarsa", {"trace": "dutch"}, "trace is used only by 'td_lambda', .*, not by 'sarsa'"),
+        ("true_online_td_lambda", {"trace": "dutch"}, "trace is used only by"),
         ("sarsa_lambda", {"lam": 0.5, "trace": "dutchy"}, "trace must be one of"),
         ("td0", {"init": 2e9}, r"init must be in \[-1e\+09, 1e\+09\]"),
         ("td0", {"init": np.zeros(5)}, r"init must be a number or a table of shape \(12,\)"),
@@ -266,7 +282,7 @@ def test_glie_schedule_agrees_and_explores_less(env):
     constant = run("sarsa", env, **kw)
     # Less exploration late on: shorter episodes and better returns than a constant 0.5.
     assert decayed.returns[:, -200:].mean() > constant.returns[:, -200:].mean()
-    with pytest.raises(ValueError, match="epsilon_halflife is for control algorithms"):
+    with pytest.raises(ValueError, match="epsilon_halflife is used only by 'sarsa'"):
         run("td0", env, epsilon_halflife=10, **arguments(env, "td0", episodes=1))
     with pytest.raises(ValueError, match=r"epsilon_halflife must be in \(0, inf\)"):
         run("sarsa", env, epsilon_halflife=0, **arguments(env, "sarsa", episodes=1))
@@ -282,3 +298,8 @@ def test_cliff_sarsa_is_safe_and_q_learning_walks_the_edge():
     assert sarsa.returns[:, 100:].mean() > q.returns[:, 100:].mean()
     edge = cliff.to_state((2, 2))
     assert (q.values[:, edge].argmax(axis=1) == 1).mean() >= 0.8  # RIGHT along the edge
+
+
+def test_env_must_be_a_world():
+    with pytest.raises(ValueError, match="env must be a tdlib world .*, got None"):
+        run("td0", None, episodes=1, alpha=0.1, gamma=0.9, policy=np.zeros(12, dtype=int))

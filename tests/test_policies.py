@@ -22,26 +22,26 @@ def frequencies(draw, n=20_000, size=4):
 
 def test_greedy_breaks_ties_at_random_and_draws_only_for_ties():
     Q = np.array([[1.0, 3.0, 3.0, 0.0], [0.0, 0.0, 2.0, 0.0]])
-    f = frequencies(lambda rng: greedy_action(Q, 0, rng))
+    f = frequencies(lambda rng: greedy_action(Q, 0, 4, rng))
     assert f[0] == f[3] == 0 and abs(f[1] - 0.5) < 0.02
     rng = np.random.default_rng(1)
-    assert greedy_action(Q, 1, rng) == 2
+    assert greedy_action(Q, 1, 4, rng) == 2
     assert rng.random() == np.random.default_rng(1).random()  # no draw was used
 
 
 def test_epsilon_greedy_explores_every_action():
     Q = np.zeros((1, 4))
     Q[0, 1] = 1.0
-    f = frequencies(lambda rng: epsilon_greedy_action(Q, 0, 0.4, rng))
+    f = frequencies(lambda rng: epsilon_greedy_action(Q, 0, 4, 0.4, rng))
     np.testing.assert_allclose(f, [0.1, 0.7, 0.1, 0.1], atol=0.015)
-    assert [epsilon_greedy_probability(Q, 0, a, 0.4) for a in range(4)] == pytest.approx(
+    assert [epsilon_greedy_probability(Q, 0, a, 4, 0.4) for a in range(4)] == pytest.approx(
         [0.1, 0.7, 0.1, 0.1]
     )
 
 
 def test_epsilon_greedy_probabilities_share_ties_and_sum_to_one():
     Q = np.array([[1.0, 3.0, 3.0, 0.0]])
-    probs = [epsilon_greedy_probability(Q, 0, a, 0.2) for a in range(4)]
+    probs = [epsilon_greedy_probability(Q, 0, a, 4, 0.2) for a in range(4)]
     assert probs == pytest.approx([0.05, 0.45, 0.45, 0.05])
     assert sum(probs) == pytest.approx(1.0)
 
@@ -114,3 +114,12 @@ def test_validated_epsilon_greedy():
         epsilon_greedy(Q, 0, 1.5, np.random.default_rng(0))
     with pytest.raises(ValueError, match=r"state must be an integer in \[0, 0\]"):
         epsilon_greedy_probabilities(Q, 3, 0.1)
+
+
+def test_a_state_with_fewer_actions_is_explored_and_maximised_over_its_own():
+    Q = np.array([[1.0, 0.0, 9.0, 9.0]])  # actions 2 and 3 are not the state's
+    f = frequencies(lambda rng: epsilon_greedy_action(Q, 0, 2, 0.5, rng))
+    np.testing.assert_allclose(f, [0.75, 0.25, 0.0, 0.0], atol=0.015)
+    assert greedy_action(Q, 0, 2, np.random.default_rng(0)) == 0
+    probs = [epsilon_greedy_probability(Q, 0, a, 2, 0.5) for a in range(2)]
+    assert probs == pytest.approx([0.75, 0.25])

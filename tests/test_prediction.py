@@ -124,8 +124,11 @@ def test_mc_moves_every_visit_towards_its_return(env):
         ({"alpha": "fast"}, "alpha must be a number"),
         ({"algorithm": "td_lambda"}, "lam is required"),
         ({"algorithm": "td_lambda", "lam": 1.5}, r"lam must be in \[0, 1\], got 1.5"),
-        ({"lam": 0.5}, "lam is used only by the lambda algorithms"),
-        ({"algorithm": "td2"}, "algorithm must be one of"),
+        ({"lam": 0.5}, "lam is used only by 'td_lambda', .*, not by 'td0'"),
+        ({"algorithm": "td2"}, "algorithm must be a prediction algorithm, one of"),
+        ({"algorithm": "sarsa"}, "algorithm must be a prediction algorithm"),
+        ({"trace": "replacing"}, "trace is used only by 'td_lambda', .*, not by 'td0'"),
+        ({"n": 2}, "n is used only by 'n_step_td', 'n_step_sarsa', not by 'td0'"),
         ({"algorithm": "td_lambda", "lam": 0.5, "trace": "dutchess"}, "trace must be one of"),
     ],
 )

@@ -89,23 +89,23 @@ def test_sarsa_bootstraps_on_the_action_taken_and_q_learning_on_the_best():
     Q[1] = [2.0, 5.0, 0.0, 1.0]
     Q_sarsa, Q_q = Q.copy(), Q.copy()
     target_sarsa, _ = sarsa_update(Q_sarsa, 0, 3, -0.04, 1, 0, False, 0.5, 0.9)
-    target_q, _ = q_learning_update(Q_q, 0, 3, -0.04, 1, False, 0.5, 0.9)
+    target_q, _ = q_learning_update(Q_q, 0, 3, -0.04, 1, False, 0.5, 0.9, 4)
     assert target_sarsa == pytest.approx(-0.04 + 0.9 * 2.0)
     assert target_q == pytest.approx(-0.04 + 0.9 * 5.0)
     assert Q_sarsa[0, 3] == pytest.approx(0.5 * target_sarsa)
     assert Q_q[0, 3] == pytest.approx(0.5 * target_q)
     # Entering a terminal: nothing to bootstrap on, whatever is stored there.
     assert sarsa_update(Q.copy(), 0, 0, 1.0, 1, 1, True, 0.5, 0.9)[0] == 1.0
-    assert q_learning_update(Q.copy(), 0, 0, 1.0, 1, True, 0.5, 0.9)[0] == 1.0
+    assert q_learning_update(Q.copy(), 0, 0, 1.0, 1, True, 0.5, 0.9, 4)[0] == 1.0
 
 
 def test_expected_sarsa_takes_the_epsilon_greedy_expectation():
     Q = np.zeros((2, 4))
     Q[1] = [1.0, 3.0, 3.0, 0.0]  # two greedy actions share 1 - epsilon
-    target, _ = expected_sarsa_update(Q.copy(), 0, 0, 0.0, 1, False, 0.5, 1.0, 0.2)
+    target, _ = expected_sarsa_update(Q.copy(), 0, 0, 0.0, 1, False, 0.5, 1.0, 0.2, 4)
     assert target == pytest.approx(0.05 * 1 + 0.45 * 3 + 0.45 * 3 + 0.05 * 0)
-    greedy, _ = expected_sarsa_update(Q.copy(), 0, 0, -0.04, 1, False, 0.5, 0.9, 0.0)
-    assert greedy == pytest.approx(q_learning_update(Q.copy(), 0, 0, -0.04, 1, False, 0.5, 0.9)[0])
+    greedy, _ = expected_sarsa_update(Q.copy(), 0, 0, -0.04, 1, False, 0.5, 0.9, 0.0, 4)
+    assert greedy == pytest.approx(q_learning_update(Q.copy(), 0, 0, -0.04, 1, False, 0.5, 0.9, 4)[0])
 
 
 def test_sarsa_lambda_updates_every_traced_pair():
@@ -126,16 +126,16 @@ def test_watkins_cuts_the_traces_after_an_exploratory_action():
     Q[1] = [1.0, 0.0]
     explored = np.zeros((2, 2))
     target, _ = watkins_q_lambda_update(
-        Q.copy(), explored, 0, 0, 0.0, 1, 1, False, 0.5, 1.0, 0.9, ACCUMULATING
+        Q.copy(), explored, 0, 0, 0.0, 1, 1, False, 0.5, 1.0, 0.9, ACCUMULATING, 2
     )
     assert target == 1.0  # Q-learning's target: the max, not the action taken
     assert not explored.any()
     greedy = np.zeros((2, 2))
-    watkins_q_lambda_update(Q.copy(), greedy, 0, 0, 0.0, 1, 0, False, 0.5, 1.0, 0.9, ACCUMULATING)
+    watkins_q_lambda_update(Q.copy(), greedy, 0, 0, 0.0, 1, 0, False, 0.5, 1.0, 0.9, ACCUMULATING, 2)
     assert greedy[0, 0] == 1.0
     # A tie for the best counts as greedy.
     tied = np.zeros((2, 2))
     watkins_q_lambda_update(
-        np.zeros((2, 2)), tied, 0, 0, 0.0, 1, 1, False, 0.5, 1.0, 0.9, ACCUMULATING
+        np.zeros((2, 2)), tied, 0, 0, 0.0, 1, 1, False, 0.5, 1.0, 0.9, ACCUMULATING, 2
     )
     assert tied[0, 0] == 1.0

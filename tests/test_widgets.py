@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from tdlib.prediction import episode_from_cells
-from tdlib.widgets import LivePlot, PredictionStepThrough, format_number
+from tdlib.widgets import ControlStepThrough, LivePlot, PredictionStepThrough, format_number
 from tdlib.worlds import cleaning_robot
 
 POST_EPISODE = [(1, 1), (1, 2), (1, 3), (1, 2), (1, 3), (2, 3), (3, 3), (4, 3)]
@@ -110,8 +110,13 @@ def test_td_lambda_step_through_shows_every_states_share():
 
 def test_step_through_rejects_other_algorithms():
     env = cleaning_robot()
-    with pytest.raises(ValueError, match="algorithm must be 'td0' or 'td_lambda'"):
+    with pytest.raises(ValueError, match=r"algorithm must be one of \['td0', 'td_lambda'\]"):
         PredictionStepThrough(env, episode_from_cells(env, POST_EPISODE), algorithm="mc")
+    with pytest.raises(ValueError, match="the control algorithms with a step-through"):
+        ControlStepThrough(env, algorithm="sarsa_lambda")
+    # The same validator as run(): an argument the algorithm does not take.
+    with pytest.raises(ValueError, match="trace is used only by 'td_lambda', .*, not by 'td0'"):
+        PredictionStepThrough(env, episode_from_cells(env, POST_EPISODE), trace="replacing")
 
 
 def test_live_plot_redraws_on_every_change():

@@ -1,0 +1,470 @@
+"""The table of algorithms: one entry per algorithm, from which every list of them derives.
+
+An entry names the algorithm, its family (prediction estimates U for a fixed policy,
+control improves a policy), the integer code its family's kernel dispatches on, the
+optional parameters it takes, whether it keeps eligibility traces, when it chooses the
+next action, how the widgets write its bootstrapped term, and its rule in
+``tdlib.rules``. Validation (``check_hyper``), the widgets' lists, ``make bench``, the README's list and the tests' parametrisation all read
+``TABLE``; adding an algorithm is one rule, one entry here and one branch in its family's
+kernel. ``loops_with_rule`` runs a learner's own function in the same loops in place of
+an entry's rule.
+
+The kernels take their parameters as a few named bundles (``Hyper`` here, the world's
+``tdlib.worlds.Outcomes``, the run's arrays); numba compiles namedtuples of scalars and
+arrays, and a swapped parameter can no longer pass unnoticed by position.
+
+``python -m tdlib.algorithms`` rewrites the README's list of algorithms from the table.
+"""
+
+from __future__ import annotations
+
+import inspect
+import re
+from collections import namedtuple
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from types import FunctionType, ModuleType
+from typing import Any, NamedTuple
+
+import numba
+
+from tdlib import rules
+from tdlib.rules import TRACE_KINDS
+from tdlib.validation import check_in_range, check_positive_int
+
+PREDICTION, CONTROL = "prediction", "control"
+FAMILIES = (PREDICTION, CONTROL)
+# When a control algorithm chooses the next action a': before its update (it needs a'
+# for the target or the trace cut) or after it, from the updated Q (Sutton & Barto
+# 2018, chapter 6).
+BEFORE, AFTER = "before", "after"
+# The optional parameters; an algorithm that does not take one refuses it.
+OPTIONS = ("lam", "n", "trace", "batch", "epsilon", "epsilon_halflife", "behaviour")
+_CONTROL_OPTIONS = frozenset({"epsilon", "epsilon_halflife", "behaviour"})
+
+
+@dataclass(frozen=True)
+class Algorithm:
+    """One entry of the table.
+
+    Attributes:
+        name: what ``run`` and the widgets take (``"q_learning"``).
+        title: how the prose writes it (``"Q-learning"``).
+        family: ``PREDICTION`` or ``CONTROL``.
+        code: the integer its family's kernel dispatches on.
+        rule: its update rule in ``tdlib.rules``; a learner's function with the same
+            signature can stand in for it (``run(..., rule=fn)``).
+        takes: the optional parameters (``OPTIONS``) it uses; ``lam`` and ``n`` are
+            required where taken.
+        traced: whether it keeps eligibility traces.
+        chooses_next: control only: ``BEFORE`` or ``AFTER`` its update.
+        term: the bootstrapped term of its target as the widgets write it, with
+            ``{next}`` for s' and ``{next_action}`` for a'.
+        step_through: whether the step-through widgets write its arithmetic.
+        reference: where it is defined.
+        tables: how many value tables it learns (Double Q-learning: 2, whose sum is its
+            Q).
+    """
+
+    name: str
+    title: str
+    family: str
+    code: int
+    rule: Callable
+    takes: frozenset[str]
+    traced: bool
+    chooses_next: str | None
+    term: str
+    step_through: bool
+    reference: str
+    tables: int = 1
+
+
+def _prediction(name, title, code, rule, takes=(), *, traced=False, term, step, reference):
+    return Algorithm(
+        name, title, PREDICTION, code, rule, frozenset(takes), traced, None, term, step, reference
+    )
+
+
+def _control(
+    name, title, code, rule, takes=(), *, chooses, traced=False, term, step, reference, tables=1
+):
+    return Algorithm(
+        name,
+        title,
+        CONTROL,
+        code,
+        rule,
+        frozenset(takes) | _CONTROL_OPTIONS,
+        traced,
+        chooses,
+        term,
+        step,
+        reference,
+        tables,
+    )
+
+
+TABLE: tuple[Algorithm, ...] = (
+    _prediction(
+        "td0",
+        "TD(0)",
+        0,
+        rules.td0_update,
+        ("batch",),
+        term="U{next}",
+        step=True,
+        reference="Sutton & Barto 2018, eq. 6.2; batch: section 6.3",
+    ),
+    _prediction(
+        "td_lambda",
+        "TD(lambda)",
+        1,
+        rules.td_lambda_update,
+        ("lam", "trace"),
+        traced=True,
+        term="U{next}",
+        step=True,
+        reference="Sutton & Barto 2018, section 12.2",
+    ),
+    _prediction(
+        "mc",
+        "constant-alpha Monte Carlo",
+        2,
+        rules.mc_update,
+        ("batch",),
+        term="G",
+        step=False,
+        reference="Sutton & Barto 2018, eq. 6.1; batch: section 6.3",
+    ),
+    _prediction(
+        "n_step_td",
+        "n-step TD",
+        3,
+        rules.n_step_td_update,
+        ("n",),
+        term="U(S_t+n)",
+        step=False,
+        reference="Sutton & Barto 2018, section 7.1",
+    ),
+    _prediction(
+        "true_online_td_lambda",
+        "true online TD(lambda)",
+        4,
+        rules.true_online_td_lambda_update,
+        ("lam",),
+        traced=True,
+        term="U{next}",
+        step=False,
+        reference="Sutton & Barto 2018, section 12.5",
+    ),
+    _control(
+        "sarsa",
+        "SARSA",
+        0,
+        rules.sarsa_update,
+        chooses=BEFORE,
+        term="Q({next},{next_action})",
+        step=True,
+        reference="Sutton & Barto 2018, eq. 6.7",
+    ),
+    _control(
+        "expected_sarsa",
+        "Expected SARSA",
+        1,
+        rules.expected_sarsa_update,
+        chooses=AFTER,
+        term="E_pi[Q({next},a)]",
+        step=True,
+        reference="Sutton & Barto 2018, eq. 6.9",
+    ),
+    _control(
+        "q_learning",
+        "Q-learning",
+        2,
+        rules.q_learning_update,
+        chooses=AFTER,
+        term="max_a Q({next},a)",
+        step=True,
+        reference="Sutton & Barto 2018, eq. 6.8",
+    ),
+    _control(
+        "sarsa_lambda",
+        "SARSA(lambda)",
+        3,
+        rules.sarsa_lambda_update,
+        ("lam", "trace"),
+        chooses=BEFORE,
+        traced=True,
+        term="Q({next},{next_action})",
+        step=False,
+        reference="Sutton & Barto 2018, section 12.7",
+    ),
+    _control(
+        "watkins_q_lambda",
+        "Watkins's Q(lambda)",
+        4,
+        rules.watkins_q_lambda_update,
+        ("lam", "trace"),
+        chooses=BEFORE,
+        traced=True,
+        term="max_a Q({next},a)",
+        step=False,
+        reference="Sutton & Barto 2018, section 12.10",
+    ),
+    _control(
+        "n_step_sarsa",
+        "n-step SARSA",
+        5,
+        rules.n_step_sarsa_update,
+        ("n",),
+        chooses=BEFORE,
+        term="Q(S_t+n,A_t+n)",
+        step=False,
+        reference="Sutton & Barto 2018, section 7.2",
+    ),
+    _control(
+        "double_q_learning",
+        "Double Q-learning",
+        6,
+        rules.double_q_learning_update,
+        chooses=AFTER,
+        term="Q2({next},argmax_a Q1({next},a))",
+        step=False,
+        reference="Sutton & Barto 2018, section 6.7",
+        tables=2,
+    ),
+)
+
+BY_NAME: dict[str, Algorithm] = {a.name: a for a in TABLE}
+NAMES: tuple[str, ...] = tuple(BY_NAME)
+# The codes as a namedtuple, which the compiled kernels read as constants: CODE.td0.
+CODE = namedtuple("Codes", NAMES)(*(a.code for a in TABLE))
+
+
+def names(family: str | None = None, *, step_through: bool | None = None) -> tuple[str, ...]:
+    """The algorithms' names in table order, of one family and/or with a step-through."""
+    return tuple(
+        a.name
+        for a in TABLE
+        if (family is None or a.family == family)
+        and (step_through is None or a.step_through == step_through)
+    )
+
+
+def users(option: str) -> tuple[str, ...]:
+    """The algorithms that take ``option``."""
+    return tuple(a.name for a in TABLE if option in a.takes)
+
+
+def _check_codes() -> None:
+    for family in FAMILIES:
+        codes = [a.code for a in TABLE if a.family == family]
+        if codes != list(range(len(codes))):
+            raise RuntimeError(f"{family} codes must be 0, 1, 2, ... in table order: {codes}")
+
+
+_check_codes()
+
+
+class Hyper(NamedTuple):
+    """The validated hyper-parameters, the bundle the kernels take.
+
+    Attributes:
+        code: the algorithm's code in its family.
+        alpha, gamma: step size and discount.
+        lam: trace decay (0 where unused).
+        kind: trace kind, ``tdlib.rules.ACCUMULATING``, ``REPLACING`` or ``DUTCH``.
+        n: steps of an n-step return (1 where unused).
+        epsilon: exploration rate (0 where unused).
+        epsilon_halflife: 0 for a constant epsilon, else the GLIE schedule's half-life.
+        batch: batch updating (``td0`` and ``mc``).
+        max_steps: cap on an episode's length.
+        record_every: keep the values every k episodes (0: never).
+    """
+
+    code: int
+    alpha: float
+    gamma: float
+    lam: float
+    kind: int
+    n: int
+    epsilon: float
+    epsilon_halflife: float
+    batch: bool
+    max_steps: int
+    record_every: int
+
+
+def check_algorithm(algorithm: object, family: str | None = None) -> Algorithm:
+    """The table's entry for ``algorithm``; ``ValueError`` listing the names otherwise."""
+    allowed = names(family)
+    if not isinstance(algorithm, str) or algorithm not in allowed:
+        kind = f"a {family} algorithm" if family else "an algorithm"
+        raise ValueError(f"algorithm must be {kind}, one of {list(allowed)!r}; got {algorithm!r}")
+    return BY_NAME[algorithm]
+
+
+def check_hyper(
+    algorithm: str,
+    *,
+    family: str | None = None,
+    alpha: float,
+    gamma: float,
+    lam: float | None = None,
+    n: int | None = None,
+    trace: str | None = None,
+    batch: bool = False,
+    epsilon: float | None = None,
+    epsilon_halflife: float | None = None,
+    behaviour: object = None,
+    max_steps: int = 1000,
+    record_every: int | None = None,
+) -> tuple[Algorithm, Hyper]:
+    """The one validator of every entry point (``run``, ``learn_episode``,
+    ``record_episode``, the widgets).
+
+    An optional parameter the algorithm does not take (``trace=`` for TD(0), ``epsilon=``
+    for prediction, ``n=`` for SARSA) raises a ``ValueError`` that names the parameter
+    and the algorithms that use it; ``lam`` and ``n`` are required where taken.
+
+    Args:
+        algorithm: the name.
+        family: ``PREDICTION`` or ``CONTROL`` to accept only that family (an entry point
+            of one family), else None.
+        alpha: step size in (0, 1]; gamma: discount in [0, 1].
+        lam: trace decay in [0, 1]; n: an integer >= 1; trace: a name in
+            ``tdlib.rules.TRACE_KINDS`` (default accumulating); batch: batch updating;
+            epsilon: in [0, 1] (default 0); epsilon_halflife: > 0; behaviour: only
+            whether it is given is checked here.
+        max_steps, record_every: integers >= 1 (record_every may be None).
+
+    Returns:
+        ``(entry, hyper)``.
+    """
+    entry = check_algorithm(algorithm, family)
+    given = {
+        "lam": lam,
+        "n": n,
+        "trace": trace,
+        "batch": batch or None,
+        "epsilon": epsilon,
+        "epsilon_halflife": epsilon_halflife,
+        "behaviour": behaviour,
+    }
+    for option, value in given.items():
+        if value is not None and option not in entry.takes:
+            used_by = ", ".join(repr(name) for name in users(option))
+            raise ValueError(
+                f"{option} is used only by {used_by}, not by {algorithm!r}; leave it out"
+            )
+    for option in ("lam", "n"):
+        if option in entry.takes and given[option] is None:
+            what = "a number in [0, 1]" if option == "lam" else "an integer >= 1"
+            raise ValueError(f"{option} is required for {algorithm!r}: {what}")
+    if trace is not None and trace not in TRACE_KINDS:
+        raise ValueError(f"trace must be one of {sorted(TRACE_KINDS)!r}, got {trace!r}")
+    if batch not in (True, False):
+        raise ValueError(f"batch must be True or False, got {batch!r}")
+    halflife = 0.0
+    if epsilon_halflife is not None:
+        halflife = check_in_range(
+            "epsilon_halflife", epsilon_halflife, 0.0, float("inf"), low_open=True, high_open=True
+        )
+    hyper = Hyper(
+        code=entry.code,
+        alpha=check_in_range("alpha", alpha, 0.0, 1.0, low_open=True),
+        gamma=check_in_range("gamma", gamma, 0.0, 1.0),
+        lam=0.0 if lam is None else check_in_range("lam", lam, 0.0, 1.0),
+        kind=TRACE_KINDS[trace or "accumulating"],
+        n=1 if n is None else check_positive_int("n", n),
+        epsilon=0.0 if epsilon is None else check_in_range("epsilon", epsilon, 0.0, 1.0),
+        epsilon_halflife=halflife,
+        batch=bool(batch),
+        max_steps=check_positive_int("max_steps", max_steps),
+        record_every=0
+        if record_every is None
+        else check_positive_int("record_every", record_every),
+    )
+    return entry, hyper
+
+
+# ---------------------------------------------------------------- learners' rules
+def check_rule(entry: Algorithm, rule: object) -> Callable:
+    """``rule`` if it is a function with as many parameters as ``entry``'s rule;
+    ``ValueError`` quoting the signature otherwise."""
+    expected = inspect.signature(entry.rule)
+    wanted = f"{entry.rule.__name__}{_plain(expected)}"
+    py_function = getattr(rule, "py_func", rule)
+    if not inspect.isfunction(py_function):
+        raise ValueError(f"rule must be a Python function like {wanted}, got {rule!r}")
+    got = inspect.signature(py_function)
+    if len(got.parameters) != len(expected.parameters):
+        raise ValueError(
+            f"rule for {entry.name!r} must take {len(expected.parameters)} parameters, "
+            f"like {wanted}; {py_function.__name__}{_plain(got)} takes {len(got.parameters)}"
+        )
+    return py_function
+
+
+def _plain(signature: inspect.Signature) -> str:
+    return "(" + ", ".join(signature.parameters) + ")"
+
+
+def loops_with_rule(
+    module: ModuleType, entry: Algorithm, rule: Callable, *, compiled: bool
+) -> dict[str, Any]:
+    """The family module's loops, unchanged, but calling ``rule`` wherever they call
+    ``entry``'s rule: a learner's rule runs in the very same loops as tdlib's.
+
+    Every function of ``module`` is copied with a namespace in which the rule's name
+    (``q_learning_update``) means ``rule`` and the module's functions mean the copies;
+    with ``compiled`` the copies (and ``rule``) are numba dispatchers, compiled on
+    first call, not cached on disk (a learner's rule lives in a notebook), and with
+    numba's reference counting so that the rule may make temporary arrays. tdlib's own
+    kernels stay as they are, and cached.
+
+    Returns:
+        The namespace: ``namespace["control_episodes"]`` is the copied kernel.
+    """
+    namespace = dict(vars(module))
+    namespace[entry.rule.__name__] = numba.njit(rule) if compiled else rule
+    for name, function in vars(module).items():
+        if inspect.isfunction(function) and function.__module__ == module.__name__:
+            copy = FunctionType(
+                function.__code__, namespace, name, function.__defaults__, function.__closure__
+            )
+            copy.__doc__ = function.__doc__
+            namespace[name] = numba.njit(nogil=True)(copy) if compiled else copy
+    return namespace
+
+
+# ---------------------------------------------------------------- README list
+README = Path(__file__).resolve().parent.parent / "README.md"
+MARKERS = ("<!-- algorithms:start -->", "<!-- algorithms:end -->")
+
+
+def markdown_table() -> str:
+    """The README's list of algorithms, from the table."""
+    lines = [
+        "| `run(algorithm, ...)` | family | what it is | also takes | reference |",
+        "|---|---|---|---|---|",
+    ]
+    for a in TABLE:
+        extra = ", ".join(f"`{o}=`" for o in OPTIONS if o in a.takes and o not in _CONTROL_OPTIONS)
+        lines.append(f"| `{a.name!r}` | {a.family} | {a.title} | {extra or '-'} | {a.reference} |")
+    return "\n".join(lines)
+
+
+def write_readme(path: Path = README) -> None:
+    """Replace the list between the algorithms markers in README.md."""
+    start, end = MARKERS
+    text = path.read_text()
+    block = f"{start}\n{markdown_table()}\n{end}"
+    pattern = re.escape(start) + ".*?" + re.escape(end)
+    path.write_text(re.sub(pattern, lambda _: block, text, flags=re.S))
+
+
+if __name__ == "__main__":
+    write_readme()
