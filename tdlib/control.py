@@ -247,6 +247,8 @@ def control_episode(
         ``(summed reward, steps, finite)``; ``finite`` is False if a TD error became inf
         or NaN (the episode stops there).
     """
+    if not 0 <= hyper.code < len(CHOOSES_FIRST):
+        raise ValueError("unknown control algorithm code")
     rng, Q, trace = run.rng, run.values, run.trace
     if TRACED[hyper.code]:
         for s in range(trace.shape[0]):

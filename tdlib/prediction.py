@@ -585,6 +585,7 @@ def learn_episode(
     lam: float | None = None,
     n: int | None = None,
     trace: str | None = None,
+    epsilon: float | None = None,
     rule: Callable | None = None,
 ) -> tuple[np.ndarray, list[Update]]:
     """Learn from one episode, recording every update (for walk-throughs and widgets).
@@ -600,6 +601,8 @@ def learn_episode(
         n: steps of the return, for ``"n_step_td"`` only.
         trace: ``"accumulating"`` (default), ``"replacing"`` or ``"dutch"``, for
             ``"td_lambda"`` only.
+        epsilon: for control algorithms only; given here, it raises the ``ValueError``
+            that ``run`` raises (one validator for every entry point).
         rule: a function with the signature of the algorithm's rule in ``tdlib.rules``,
             used in its place (uncompiled here).
 
@@ -610,7 +613,14 @@ def learn_episode(
         ``(n_states,)``.
     """
     entry, hyper = check_hyper(
-        algorithm, family=PREDICTION, alpha=alpha, gamma=gamma, lam=lam, n=n, trace=trace
+        algorithm,
+        family=PREDICTION,
+        alpha=alpha,
+        gamma=gamma,
+        lam=lam,
+        n=n,
+        trace=trace,
+        epsilon=epsilon,
     )
     loop = learn
     if rule is not None:

@@ -177,6 +177,8 @@ class PredictionStepThrough(StepThrough):
         U0: utilities before the episode, shape ``(n_states,)``; default zeros.
         decimals: digits printed in each cell.
         rule: a learner's function in place of the algorithm's rule (``tdlib.rules``).
+        n, epsilon: not used by these algorithms; given, they raise the ``ValueError``
+            that ``run`` raises.
 
     Attributes:
         step_button, back_button, reset_button, play, speed, k_slider, alpha_slider,
@@ -200,12 +202,21 @@ class PredictionStepThrough(StepThrough):
         U0: np.ndarray | None = None,
         decimals: int = 5,
         rule=None,
+        n: int | None = None,
+        epsilon: float | None = None,
     ) -> None:
         _check_step_through(algorithm, PREDICTION)
         if lam is None and "lam" in BY_NAME[algorithm].takes:
             lam = 0.5
         entry, _ = check_hyper(
-            algorithm, family=PREDICTION, alpha=alpha, gamma=gamma, lam=lam, trace=trace
+            algorithm,
+            family=PREDICTION,
+            alpha=alpha,
+            gamma=gamma,
+            lam=lam,
+            n=n,
+            trace=trace,
+            epsilon=epsilon,
         )
         self.env, self.episode, self.algorithm, self.trace_kind = env, episode, algorithm, trace
         self.traced, self.rule = entry.traced, rule
@@ -432,6 +443,8 @@ class ControlStepThrough(StepThrough):
         algorithm: ``"sarsa"``, ``"expected_sarsa"`` or ``"q_learning"``.
         alpha, gamma, epsilon: the parameters.
         rule: a learner's function in place of the algorithm's rule (``tdlib.rules``).
+        lam, n, trace: not used by these algorithms; given, they raise the ``ValueError``
+            that ``run`` raises.
         behaviour: a fixed behaviour policy mu (an action per state), else epsilon-greedy on Q.
         Q0: action values before the first episode, default zeros.
         seed: episode i is drawn from ``np.random.default_rng([seed, i])``.
@@ -453,6 +466,9 @@ class ControlStepThrough(StepThrough):
         exploring_starts: bool = True,
         max_steps: int = 100,
         rule=None,
+        lam: float | None = None,
+        n: int | None = None,
+        trace: str | None = None,
     ) -> None:
         _check_step_through(algorithm, CONTROL)
         check_hyper(
@@ -463,6 +479,9 @@ class ControlStepThrough(StepThrough):
             epsilon=epsilon,
             behaviour=behaviour,
             max_steps=max_steps,
+            lam=lam,
+            n=n,
+            trace=trace,
         )
         self.env, self.algorithm, self.behaviour, self.seed = env, algorithm, behaviour, seed
         self.rule = rule

@@ -105,7 +105,9 @@ def test_expected_sarsa_takes_the_epsilon_greedy_expectation():
     target, _ = expected_sarsa_update(Q.copy(), 0, 0, 0.0, 1, False, 0.5, 1.0, 0.2, 4)
     assert target == pytest.approx(0.05 * 1 + 0.45 * 3 + 0.45 * 3 + 0.05 * 0)
     greedy, _ = expected_sarsa_update(Q.copy(), 0, 0, -0.04, 1, False, 0.5, 0.9, 0.0, 4)
-    assert greedy == pytest.approx(q_learning_update(Q.copy(), 0, 0, -0.04, 1, False, 0.5, 0.9, 4)[0])
+    assert greedy == pytest.approx(
+        q_learning_update(Q.copy(), 0, 0, -0.04, 1, False, 0.5, 0.9, 4)[0]
+    )
 
 
 def test_sarsa_lambda_updates_every_traced_pair():
@@ -131,7 +133,9 @@ def test_watkins_cuts_the_traces_after_an_exploratory_action():
     assert target == 1.0  # Q-learning's target: the max, not the action taken
     assert not explored.any()
     greedy = np.zeros((2, 2))
-    watkins_q_lambda_update(Q.copy(), greedy, 0, 0, 0.0, 1, 0, False, 0.5, 1.0, 0.9, ACCUMULATING, 2)
+    watkins_q_lambda_update(
+        Q.copy(), greedy, 0, 0, 0.0, 1, 0, False, 0.5, 1.0, 0.9, ACCUMULATING, 2
+    )
     assert greedy[0, 0] == 1.0
     # A tie for the best counts as greedy.
     tied = np.zeros((2, 2))

@@ -1,0 +1,175 @@
+"""The table of algorithms: everything that lists algorithms reads it, one validator serves
+every entry point, and each algorithm's loop-level numbers are pinned."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tdlib import algorithms, rules
+from tdlib.algorithms import BY_NAME, CONTROL, NAMES, OPTIONS, PREDICTION, TABLE, names, users
+from tdlib.control import record_episode
+from tdlib.experiments import ALGORITHMS, run
+from tdlib.policies import optimal_policy
+from tdlib.prediction import episode_from_cells, learn_episode
+from tdlib.widgets import ControlStepThrough, PredictionStepThrough
+from tdlib.worlds import cleaning_robot
+
+README = Path(__file__).parent.parent / "README.md"
+POST_EPISODE = [(1, 1), (1, 2), (1, 3), (1, 2), (1, 3), (2, 3), (3, 3), (4, 3)]
+
+
+@pytest.fixture(scope="module")
+def env():
+    return cleaning_robot()
+
+
+def arguments(env, algorithm, **extra):
+    """Arguments every algorithm of the table runs with (read from its entry)."""
+    takes = BY_NAME[algorithm].takes
+    kw = {"alpha": 0.1, "gamma": 0.9, "exploring_starts": True}
+    if BY_NAME[algorithm].family == PREDICTION:
+        kw["policy"] = optimal_policy(env)
+    else:
+        kw["epsilon"] = 0.1
+    if "lam" in takes:
+        kw["lam"] = 0.7
+    if "n" in takes:
+        kw["n"] = 3
+    return {**kw, **extra}
+
+
+def test_every_list_of_algorithms_is_the_table():
+    assert ALGORITHMS == NAMES == tuple(a.name for a in TABLE)
+    assert set(names(PREDICTION)) | set(names(CONTROL)) == set(NAMES)
+    for family in (PREDICTION, CONTROL):
+        codes = [a.code for a in TABLE if a.family == family]
+        assert codes == list(range(len(codes)))
+    for a in TABLE:
+        assert getattr(rules, a.rule.__name__) is a.rule  # a rule of tdlib.rules
+        assert a.takes <= set(OPTIONS)
+        assert (a.chooses_next is None) == (a.family == PREDICTION)
+        assert a.traced == ("lam" in a.takes)
+
+
+def test_readme_lists_the_table():
+    text = README.read_text()
+    start, end = algorithms.MARKERS
+    listed = text[text.index(start) + len(start) : text.index(end)].strip()
+    assert listed == algorithms.markdown_table(), "run python -m tdlib.algorithms"
+    for name in NAMES:
+        assert f"`'{name}'`" in listed
+
+
+UNUSED = [
+    (name, option)
+    for name in NAMES
+    for option in ("lam", "n", "trace", "epsilon")
+    if option not in BY_NAME[name].takes
+]
+VALUES = {"lam": 0.5, "n": 2, "trace": "replacing", "epsilon": 0.1}
+
+
+def entry_points(env, name, option):
+    """Call every entry point that takes ``name`` with ``option`` given."""
+    extra = {option: VALUES[option]}
+    kw = {k: v for k, v in arguments(env, name).items() if k not in ("policy",)}
+    if BY_NAME[name].family == PREDICTION:
+        episode = episode_from_cells(env, POST_EPISODE)
+        calls = [
+            lambda: run(name, env, episodes=1, policy=optimal_policy(env), **kw, **extra),
+            lambda: learn_episode(np.zeros(12), episode, algorithm=name, **_drop(kw), **extra),
+        ]
+        if BY_NAME[name].step_through:
+            calls.append(
+                lambda: PredictionStepThrough(env, episode, algorithm=name, **_drop(kw), **extra)
+            )
+        return calls
+    rng = np.random.default_rng(0)
+    calls = [
+        lambda: run(name, env, episodes=1, **kw, **extra),
+        lambda: record_episode(env, np.zeros((12, 4)), algorithm=name, rng=rng, **kw, **extra),
+    ]
+    if BY_NAME[name].step_through:
+        calls.append(lambda: ControlStepThrough(env, algorithm=name, **_drop(kw), **extra))
+    return calls
+
+
+def _drop(kw):
+    return {k: v for k, v in kw.items() if k not in ("exploring_starts",)}
+
+
+@pytest.mark.parametrize(("name", "option"), UNUSED, ids=[f"{n}-{o}" for n, o in UNUSED])
+def test_an_unused_argument_raises_the_same_error_from_every_entry_point(env, name, option):
+    expected = (
+        f"{option} is used only by {', '.join(repr(u) for u in users(option))}, "
+        f"not by {name!r}; leave it out"
+    )
+    for call in entry_points(env, name, option):
+        with pytest.raises(ValueError) as error:
+            call()
+        assert str(error.value) == expected
+
+
+def test_an_unknown_code_fails_loudly(env):
+    kw = arguments(env, "sarsa", episodes=1)
+    setup = run.__globals__["_prepare"](
+        "sarsa",
+        env,
+        runs=1,
+        seed=0,
+        lam=None,
+        n=None,
+        trace=None,
+        batch=False,
+        epsilon_halflife=None,
+        behaviour=None,
+        init=0.0,
+        max_steps=10,
+        record_every=None,
+        policy=None,
+        **{k: v for k, v in kw.items() if k != "exploring_starts"},
+        exploring_starts=True,
+    )
+    from tdlib import control, experiments
+
+    log = experiments._no_log(setup)
+    bad = setup.hyper._replace(code=99)
+    for kernel in (control.control_episodes, experiments._COMPILED[CONTROL]):
+        with pytest.raises(ValueError, match="unknown control algorithm code"):
+            kernel(setup.world, setup.task, bad, setup.states[0], log, 0, 1)
+
+
+# After 50 seeded episodes of each algorithm on the 4x3 world: the sum of U or Q, the sum
+# of its squares, and the sum at the start state (1, 1), pinned to 1e-12. Computed once
+# with the engine and reviewed against the definitions (tests/test_new_algorithms.py
+# checks the new ones against plain reference implementations of Sutton & Barto's
+# pseudo-code); swapping two branches or two arguments of a kernel changes them.
+PINS = {
+    "td0": (2.3327754047749183, 1.7093618537294695, -0.008852828146458597),
+    "td_lambda": (3.5138836386925214, 2.2983071689497696, 0.23218390187002502),
+    "mc": (4.002575020081291, 2.570107745644635, 0.3101222368799784),
+    "n_step_td": (3.6382854956693422, 2.4225241775157698, 0.232306412991475),
+    "true_online_td_lambda": (3.4688488344333095, 2.2624781696176717, 0.22309178258606424),
+    "sarsa": (1.7302348067127644, 1.6794115396525775, -0.1921532532613865),
+    "expected_sarsa": (0.615002525061976, 1.4510998888949778, -0.17430403611429313),
+    "q_learning": (1.0900969250471604, 1.5844852159399094, -0.1465579586231784),
+    "sarsa_lambda": (2.866276833633862, 2.1237348021965525, 0.029562213727621404),
+    "watkins_q_lambda": (4.048191760461064, 2.270522913137094, -0.06972071063432254),
+    "n_step_sarsa": (1.021579904124218, 1.9179689294307087, -0.1840774102256842),
+    "double_q_learning": (0.609402240997647, 3.692864933402281, -0.387975585653716),
+}
+
+
+def pin_of(env, result):
+    values = result.values[0]
+    start = values[env.start_state]
+    return float(values.sum()), float((values**2).sum()), float(np.sum(start))
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_a_short_seeded_run_is_pinned(env, name):
+    kw = arguments(env, name, episodes=50, seed=2026)
+    got = pin_of(env, run(name, env, **kw))
+    assert name in PINS, f"no pin for {name}: {got!r}"
+    np.testing.assert_allclose(got, PINS[name], rtol=0, atol=1e-12)
