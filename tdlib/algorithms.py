@@ -4,9 +4,9 @@ An entry names the algorithm, its family (prediction estimates U for a fixed pol
 control improves a policy), the integer code its family's kernel dispatches on, the
 optional parameters it takes, whether it keeps eligibility traces, when it chooses the
 next action, how the widgets write its bootstrapped term, and its rule in
-``tdlib.rules``. Validation (``check_hyper``), the widgets' lists, ``make bench``, the README's list and the tests' parametrisation all read
-``TABLE``; adding an algorithm is one rule, one entry here and one branch in its family's
-kernel. ``loops_with_rule`` runs a learner's own function in the same loops in place of
+``tdlib.rules``. Validation (``check_hyper``), the widgets' lists, ``make bench``, the
+README's list and the tests' parametrisation all read ``TABLE``; adding an algorithm is
+one rule, one entry here and one branch in its family's kernel. ``loops_with_rule`` runs a learner's own function in the same loops in place of
 an entry's rule.
 
 The kernels take their parameters as a few named bundles (``Hyper`` here, the world's
