@@ -6,8 +6,8 @@ optional parameters it takes, whether it keeps eligibility traces, when it choos
 next action, how the widgets write its bootstrapped term, and its rule in
 ``tdlib.rules``. Validation (``check_hyper``), the widgets' lists, ``make bench``, the
 README's list and the tests' parametrisation all read ``TABLE``; adding an algorithm is
-one rule, one entry here and one branch in its family's kernel. ``loops_with_rule`` runs a learner's own function in the same loops in place of
-an entry's rule.
+one rule, one entry here and one branch in its family's kernel. ``loops_with_rule`` runs
+a learner's own function in the same loops in place of an entry's rule.
 
 The kernels take their parameters as a few named bundles (``Hyper`` here, the world's
 ``tdlib.worlds.Outcomes``, the run's arrays); numba compiles namedtuples of scalars and
