@@ -90,8 +90,8 @@ def test_a_correct_control_rule_gives_tdlibs_numbers(env):
 
 
 def test_a_wrong_rule_gives_visibly_different_numbers(env):
-    kw = prediction_kw(env)
-    wrong = run("td0", env, rule=td0_forgetting_alpha, **kw)
+    kw = {**prediction_kw(env), "episodes": 30}
+    wrong = run("td0", env, rule=td0_forgetting_alpha, compiled=False, **kw)
     ours = run("td0", env, **kw)
     assert np.abs(wrong.values - ours.values).max() > 1e-3
 
