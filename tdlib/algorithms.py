@@ -19,7 +19,6 @@ arrays, and a swapped parameter can no longer pass unnoticed by position.
 from __future__ import annotations
 
 import inspect
-import math
 import re
 from collections import namedtuple
 from collections.abc import Callable
@@ -413,33 +412,6 @@ def _plain(signature: inspect.Signature) -> str:
     return "(" + ", ".join(signature.parameters) + ")"
 
 
-def _returned(rule: Callable) -> int:
-    """How many numbers ``rule`` returns, read from its annotation (``float`` or
-    ``tuple[float, ...]``)."""
-    annotation = str(inspect.signature(rule).return_annotation)
-    return annotation.count("float") if annotation.startswith("tuple") else 1
-
-
-# Stand-ins for the rules a learner's copy of the loops never runs: NaN, so that a call
-# by mistake would end the run as diverged rather than pass unnoticed.
-@numba.njit
-def _stand_in_1(*args):
-    return math.nan
-
-
-@numba.njit
-def _stand_in_2(*args):
-    return math.nan, math.nan
-
-
-@numba.njit
-def _stand_in_3(*args):
-    return math.nan, math.nan, math.nan
-
-
-_STAND_INS = {1: _stand_in_1, 2: _stand_in_2, 3: _stand_in_3}
-
-
 def loops_with_rule(
     module: ModuleType, entry: Algorithm, rule: Callable, *, compiled: bool
 ) -> dict[str, Any]:
@@ -457,10 +429,6 @@ def loops_with_rule(
         The namespace: ``namespace["control_episodes"]`` is the copied kernel.
     """
     namespace = dict(vars(module))
-    for other in TABLE:
-        if other.family == entry.family and other.rule is not entry.rule:
-            # Never called (the copy runs entry's algorithm only); typed in no time.
-            namespace[other.rule.__name__] = _STAND_INS[_returned(other.rule)]
     namespace[entry.rule.__name__] = numba.njit(rule) if compiled else rule
     for name, function in vars(module).items():
         if inspect.isfunction(function) and function.__module__ == module.__name__:
