@@ -1,13 +1,14 @@
 """The table of algorithms: one entry per algorithm, from which every list of them derives.
 
 An entry names the algorithm, its family (prediction estimates U for a fixed policy,
-control improves a policy), the integer code its family's kernel dispatches on, the
-optional parameters it takes, whether it keeps eligibility traces, when it chooses the
-next action, how the widgets write its bootstrapped term, and its rule in
-``tdlib.rules``. Validation (``check_hyper``), the widgets' lists, ``make bench``, the
-README's list and the tests' parametrisation all read ``TABLE``; adding an algorithm is
-one rule, one entry here and one branch in its family's kernel. ``loops_with_rule`` runs
-a learner's own function in the same loops in place of an entry's rule.
+control improves a policy), the optional parameters it takes, whether it keeps
+eligibility traces, when it chooses the next action, how the widgets write its
+bootstrapped term, and its rule in ``tdlib.rules``. Validation (``check_hyper``), the
+widgets' lists, ``make bench``, the README's list and the tests' parametrisation all read
+``TABLE``. Adding an algorithm is one rule, one entry here and one branch in its family's
+kernel, which dispatches on the algorithm's name: a constant in each algorithm's copy of
+the loops (``loops_for``), so numba compiles one algorithm at a time. The same copies
+run a learner's own function in place of an entry's rule.
 
 The kernels take their parameters as a few named bundles (``Hyper`` here, the world's
 ``tdlib.worlds.Outcomes``, the run's arrays); numba compiles namedtuples of scalars and
@@ -20,7 +21,7 @@ from __future__ import annotations
 
 import inspect
 import re
-from collections import namedtuple
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,6 +29,7 @@ from types import FunctionType, ModuleType
 from typing import Any, NamedTuple
 
 import numba
+from numba.extending import register_jitable
 
 from tdlib import rules
 from tdlib.rules import TRACE_KINDS
@@ -52,7 +54,6 @@ class Algorithm:
         name: what ``run`` and the widgets take (``"q_learning"``).
         title: how the prose writes it (``"Q-learning"``).
         family: ``PREDICTION`` or ``CONTROL``.
-        code: the integer its family's kernel dispatches on.
         rule: its update rule in ``tdlib.rules``; a learner's function with the same
             signature can stand in for it (``run(..., rule=fn)``).
         takes: the optional parameters (``OPTIONS``) it uses; ``lam`` and ``n`` are
@@ -70,7 +71,6 @@ class Algorithm:
     name: str
     title: str
     family: str
-    code: int
     rule: Callable
     takes: frozenset[str]
     traced: bool
@@ -81,20 +81,19 @@ class Algorithm:
     tables: int = 1
 
 
-def _prediction(name, title, code, rule, takes=(), *, traced=False, term, step, reference):
+def _prediction(name, title, rule, takes=(), *, traced=False, term, step, reference):
     return Algorithm(
-        name, title, PREDICTION, code, rule, frozenset(takes), traced, None, term, step, reference
+        name, title, PREDICTION, rule, frozenset(takes), traced, None, term, step, reference
     )
 
 
 def _control(
-    name, title, code, rule, takes=(), *, chooses, traced=False, term, step, reference, tables=1
+    name, title, rule, takes=(), *, chooses, traced=False, term, step, reference, tables=1
 ):
     return Algorithm(
         name,
         title,
         CONTROL,
-        code,
         rule,
         frozenset(takes) | _CONTROL_OPTIONS,
         traced,
@@ -110,7 +109,6 @@ TABLE: tuple[Algorithm, ...] = (
     _prediction(
         "td0",
         "TD(0)",
-        0,
         rules.td0_update,
         ("batch",),
         term="U{next}",
@@ -120,7 +118,6 @@ TABLE: tuple[Algorithm, ...] = (
     _prediction(
         "td_lambda",
         "TD(lambda)",
-        1,
         rules.td_lambda_update,
         ("lam", "trace"),
         traced=True,
@@ -131,7 +128,6 @@ TABLE: tuple[Algorithm, ...] = (
     _prediction(
         "mc",
         "constant-alpha Monte Carlo",
-        2,
         rules.mc_update,
         ("batch",),
         term="G",
@@ -141,7 +137,6 @@ TABLE: tuple[Algorithm, ...] = (
     _prediction(
         "n_step_td",
         "n-step TD",
-        3,
         rules.n_step_td_update,
         ("n",),
         term="U(S_t+n)",
@@ -151,7 +146,6 @@ TABLE: tuple[Algorithm, ...] = (
     _prediction(
         "true_online_td_lambda",
         "true online TD(lambda)",
-        4,
         rules.true_online_td_lambda_update,
         ("lam",),
         traced=True,
@@ -162,7 +156,6 @@ TABLE: tuple[Algorithm, ...] = (
     _control(
         "sarsa",
         "SARSA",
-        0,
         rules.sarsa_update,
         chooses=BEFORE,
         term="Q({next},{next_action})",
@@ -172,7 +165,6 @@ TABLE: tuple[Algorithm, ...] = (
     _control(
         "expected_sarsa",
         "Expected SARSA",
-        1,
         rules.expected_sarsa_update,
         chooses=AFTER,
         term="E_pi[Q({next},a)]",
@@ -182,7 +174,6 @@ TABLE: tuple[Algorithm, ...] = (
     _control(
         "q_learning",
         "Q-learning",
-        2,
         rules.q_learning_update,
         chooses=AFTER,
         term="max_a Q({next},a)",
@@ -192,7 +183,6 @@ TABLE: tuple[Algorithm, ...] = (
     _control(
         "sarsa_lambda",
         "SARSA(lambda)",
-        3,
         rules.sarsa_lambda_update,
         ("lam", "trace"),
         chooses=BEFORE,
@@ -204,7 +194,6 @@ TABLE: tuple[Algorithm, ...] = (
     _control(
         "watkins_q_lambda",
         "Watkins's Q(lambda)",
-        4,
         rules.watkins_q_lambda_update,
         ("lam", "trace"),
         chooses=BEFORE,
@@ -216,7 +205,6 @@ TABLE: tuple[Algorithm, ...] = (
     _control(
         "n_step_sarsa",
         "n-step SARSA",
-        5,
         rules.n_step_sarsa_update,
         ("n",),
         chooses=BEFORE,
@@ -227,7 +215,6 @@ TABLE: tuple[Algorithm, ...] = (
     _control(
         "double_q_learning",
         "Double Q-learning",
-        6,
         rules.double_q_learning_update,
         chooses=AFTER,
         term="Q2({next},argmax_a Q1({next},a))",
@@ -239,8 +226,6 @@ TABLE: tuple[Algorithm, ...] = (
 
 BY_NAME: dict[str, Algorithm] = {a.name: a for a in TABLE}
 NAMES: tuple[str, ...] = tuple(BY_NAME)
-# The codes as a namedtuple, which the compiled kernels read as constants: CODE.td0.
-CODE = namedtuple("Codes", NAMES)(*(a.code for a in TABLE))
 
 
 def names(family: str | None = None, *, step_through: bool | None = None) -> tuple[str, ...]:
@@ -258,21 +243,10 @@ def users(option: str) -> tuple[str, ...]:
     return tuple(a.name for a in TABLE if option in a.takes)
 
 
-def _check_codes() -> None:
-    for family in FAMILIES:
-        codes = [a.code for a in TABLE if a.family == family]
-        if codes != list(range(len(codes))):
-            raise RuntimeError(f"{family} codes must be 0, 1, 2, ... in table order: {codes}")
-
-
-_check_codes()
-
-
 class Hyper(NamedTuple):
     """The validated hyper-parameters, the bundle the kernels take.
 
     Attributes:
-        code: the algorithm's code in its family.
         alpha, gamma: step size and discount.
         lam: trace decay (0 where unused).
         kind: trace kind, ``tdlib.rules.ACCUMULATING``, ``REPLACING`` or ``DUTCH``.
@@ -284,7 +258,6 @@ class Hyper(NamedTuple):
         record_every: keep the values every k episodes (0: never).
     """
 
-    code: int
     alpha: float
     gamma: float
     lam: float
@@ -373,7 +346,6 @@ def check_hyper(
             "epsilon_halflife", epsilon_halflife, 0.0, float("inf"), low_open=True, high_open=True
         )
     hyper = Hyper(
-        code=entry.code,
         alpha=check_in_range("alpha", alpha, 0.0, 1.0, low_open=True),
         gamma=check_in_range("gamma", gamma, 0.0, 1.0),
         lam=0.0 if lam is None else check_in_range("lam", lam, 0.0, 1.0),
@@ -412,31 +384,54 @@ def _plain(signature: inspect.Signature) -> str:
     return "(" + ", ".join(signature.parameters) + ")"
 
 
-def loops_with_rule(
-    module: ModuleType, entry: Algorithm, rule: Callable, *, compiled: bool
-) -> dict[str, Any]:
-    """The family module's loops, unchanged, but calling ``rule`` wherever they call
-    ``entry``'s rule: a learner's rule runs in the very same loops as tdlib's.
+def loop(function: Callable | None = None, *, inline: str = "never"):
+    """Mark a function of ``tdlib.prediction`` or ``tdlib.control`` as one of the family's
+    loops: ``loops_for`` copies it for each algorithm and numba compiles the copies
+    (``inline="always"`` inlines a small one into its callers)."""
 
-    Every function of ``module`` is copied with a namespace in which the rule's name
-    (``q_learning_update``) means ``rule`` and the module's functions mean the copies;
-    with ``compiled`` the copies (and ``rule``) are numba dispatchers, compiled on
-    first call, not cached on disk (a learner's rule lives in a notebook), and with
-    numba's reference counting so that the rule may make temporary arrays. tdlib's own
-    kernels stay as they are, and cached.
+    def mark(f: Callable) -> Callable:
+        f.inline = inline
+        return f
+
+    return mark if function is None else mark(function)
+
+
+_COPIES: dict[tuple[str, str, bool], dict[str, Any]] = {}
+_LEARNERS_COPIES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def loops_for(
+    module: ModuleType, entry: Algorithm, rule: Callable | None = None, *, jit_rule: bool = False
+) -> dict[str, Any]:
+    """``entry``'s copy of its family's loops (the functions of ``module`` marked ``loop``).
+
+    The copy sees the module's constants for ``entry`` (``module.constants(entry)``: its
+    ``ALGORITHM`` name, and for control when it chooses a' and whether it keeps traces),
+    so numba compiles only that algorithm's branch of the family's one dispatch: each
+    algorithm compiles (and caches) on its own, in seconds. With ``rule``, a learner's
+    function stands in for ``entry``'s rule wherever the loops call it (``jit_rule``: as a
+    numba dispatcher, for a compiled run); the loops are otherwise the very same.
 
     Returns:
-        The namespace: ``namespace["control_episodes"]`` is the copied kernel.
+        The copy's namespace: ``namespace["prediction_episodes"]`` is its kernel, which
+        runs as Python and compiles with ``numba.njit``. Copies are made once and reused.
     """
+    key = (module.__name__, entry.name, jit_rule)
+    store = _COPIES if rule is None else _LEARNERS_COPIES.setdefault(rule, {})
+    if key in store:
+        return store[key]
     namespace = dict(vars(module))
-    namespace[entry.rule.__name__] = numba.njit(rule) if compiled else rule
+    namespace.update(module.constants(entry))
+    if rule is not None:
+        namespace[entry.rule.__name__] = numba.njit(check_rule(entry, rule)) if jit_rule else rule
     for name, function in vars(module).items():
-        if inspect.isfunction(function) and function.__module__ == module.__name__:
+        if inspect.isfunction(function) and hasattr(function, "inline"):
             copy = FunctionType(
                 function.__code__, namespace, name, function.__defaults__, function.__closure__
             )
-            copy.__doc__ = function.__doc__
-            namespace[name] = numba.njit(nogil=True)(copy) if compiled else copy
+            copy.__doc__, copy.__qualname__ = function.__doc__, function.__qualname__
+            namespace[name] = register_jitable(inline=function.inline)(copy)
+    store[key] = namespace
     return namespace
 
 

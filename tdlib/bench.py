@@ -1,14 +1,12 @@
 """Benchmark: ``python -m tdlib.bench`` (``make bench``).
 
-For each algorithm on the 4x3 world it measures, in one process, the env-steps per
-second of ``tdlib.experiments.run`` on one core and of a plain per-step Python loop of
-the same algorithm written here the way a learner would (Gymnasium-style ``env.step``,
-numpy updates, one generator draw per random decision), and prints their ratio. Then it
-times the post's heaviest experiment on all cores and the step-through widget's redraw.
-The table is written into README.md between the ``bench`` markers.
-
-The plain loops below are the benchmark's baseline, deliberately independent of
-``tdlib.rules``; nothing in the course uses them.
+For every algorithm of ``tdlib.algorithms.TABLE`` on the 4x3 world it measures, in one
+process, the env-steps per second of ``tdlib.experiments.run`` on one core, compiled and
+uncompiled (the very same loops and rules run as plain Python, one generator draw per
+random decision), and prints their ratio. Then: a learner's Q-learning rule run compiled
+against the built-in one, the compile time with an empty cache (in a fresh process), the
+post's heaviest experiment on all cores and the step-through widget's redraw. The table
+is written into README.md between the ``bench`` markers.
 """
 
 from __future__ import annotations
@@ -16,99 +14,45 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
-from tdlib.experiments import ALGORITHMS, PREDICTION_ALGORITHMS, run
+from tdlib.algorithms import BY_NAME, NAMES, PREDICTION
+from tdlib.experiments import run
 from tdlib.policies import adversarial_policy, optimal_policy
 from tdlib.worlds import cleaning_robot
 
-GAMMA, ALPHA, EPSILON, LAM = 0.999, 0.001, 0.1, 0.5
+GAMMA, ALPHA, EPSILON, LAM, N = 0.999, 0.001, 0.1, 0.5, 4
 README = Path(__file__).resolve().parent.parent / "README.md"
 MARKERS = ("<!-- bench:start -->", "<!-- bench:end -->")
 
 
-def plain_prediction(
-    algorithm: str, env, policy: np.ndarray, episodes: int, rng: np.random.Generator
-) -> int:
-    """TD(0), TD(lambda) or every-visit MC as a plain loop; returns the env steps taken."""
-    U = np.zeros(env.n_states)
-    steps = 0
-    starts = np.flatnonzero(env.nonterminal)
-    env.reset(seed=int(rng.integers(2**31)))
-    for _ in range(episodes):
-        state, _ = env.reset(options={"start": env.to_cell(rng.choice(starts))})
-        trace = np.zeros(env.n_states)
-        visited, rewards = [], []
-        done = truncated = False
-        while not (done or truncated):
-            next_state, reward, done, truncated, _ = env.step(policy[state])
-            steps += 1
-            if algorithm == "mc":
-                visited.append(state)
-                rewards.append(reward)
-            else:
-                delta = reward + GAMMA * (not done) * U[next_state] - U[state]
-                if algorithm == "td0":
-                    U[state] += ALPHA * delta
-                else:
-                    trace *= GAMMA * LAM
-                    trace[state] += 1.0
-                    U += ALPHA * delta * trace
-            state = next_state
-        ret = 0.0
-        for s, r in zip(reversed(visited), reversed(rewards), strict=True):
-            ret = r + GAMMA * ret
-            U[s] += ALPHA * (ret - U[s])
-    return steps
+def settings(algorithm: str, env) -> dict:
+    """``run``'s arguments for ``algorithm``, read from its table entry."""
+    takes = BY_NAME[algorithm].takes
+    kw = {"alpha": ALPHA, "gamma": GAMMA, "exploring_starts": True, "workers": 1, "progress": False}
+    if BY_NAME[algorithm].family == PREDICTION:
+        kw["policy"] = optimal_policy(env)
+    else:
+        kw["epsilon"] = EPSILON
+    if "lam" in takes:
+        kw["lam"] = LAM
+    if "n" in takes:
+        kw["n"] = N
+    return kw
 
 
-def plain_control(algorithm: str, env, episodes: int, rng: np.random.Generator) -> int:
-    """The five control algorithms as a plain loop, epsilon-greedy, exploring starts."""
-    Q = np.zeros((env.n_states, env.n_actions))
-    steps = 0
-    starts = np.flatnonzero(env.nonterminal)
-    env.reset(seed=int(rng.integers(2**31)))
-
-    def act(state: int) -> int:
-        if rng.random() < EPSILON:
-            return int(rng.integers(env.n_actions))
-        return int(rng.choice(np.flatnonzero(Q[state] == Q[state].max())))
-
-    for _ in range(episodes):
-        state, _ = env.reset(options={"start": env.to_cell(rng.choice(starts))})
-        action = int(rng.integers(env.n_actions))
-        trace = np.zeros_like(Q)
-        done = truncated = False
-        while not (done or truncated):
-            next_state, reward, done, truncated, _ = env.step(action)
-            steps += 1
-            next_action = act(next_state)
-            if algorithm in ("sarsa", "sarsa_lambda"):
-                bootstrap = Q[next_state, next_action]
-            elif algorithm == "expected_sarsa":
-                probs = np.full(env.n_actions, EPSILON / env.n_actions)
-                best = Q[next_state] == Q[next_state].max()
-                probs[best] += (1 - EPSILON) / best.sum()
-                bootstrap = probs @ Q[next_state]
-            else:
-                bootstrap = Q[next_state].max()
-            delta = reward + GAMMA * (not done) * bootstrap - Q[state, action]
-            if algorithm in ("sarsa_lambda", "watkins_q_lambda"):
-                trace *= GAMMA * LAM
-                trace[state, action] += 1.0
-                Q += ALPHA * delta * trace
-                if (
-                    algorithm == "watkins_q_lambda"
-                    and Q[next_state, next_action] < Q[next_state].max()
-                ):
-                    trace[:] = 0.0
-            else:
-                Q[state, action] += ALPHA * delta
-            state, action = next_state, next_action
-    return steps
+def learners_q_learning(Q, state, action, reward, next_state, terminated, alpha, gamma, n_next):
+    """Q-learning as a learner writes it, with numpy's max over a slice."""
+    target = reward + gamma * (1.0 - terminated) * Q[next_state, :n_next].max()
+    delta = target - Q[state, action]
+    Q[state, action] += alpha * delta
+    return target, delta
 
 
 def steps_per_second(function, repeats: int = 3) -> float:
@@ -122,27 +66,36 @@ def steps_per_second(function, repeats: int = 3) -> float:
 
 
 def measure_algorithm(
-    algorithm: str, env, episodes: int, plain_episodes: int
+    algorithm: str, env, episodes: int, plain_episodes: int, rule=None
 ) -> tuple[float, float]:
-    """(compiled steps/s on one core, plain-loop steps/s) for one algorithm."""
-    policy = optimal_policy(env)
-    kw = {"alpha": ALPHA, "gamma": GAMMA, "exploring_starts": True, "workers": 1, "progress": False}
-    if algorithm in PREDICTION_ALGORITHMS:
-        kw["policy"] = policy
-    else:
-        kw["epsilon"] = EPSILON
-    if "lambda" in algorithm:
-        kw["lam"] = LAM
+    """(compiled steps/s on one core, uncompiled steps/s) for one algorithm."""
+    kw = settings(algorithm, env)
+    if rule is not None:
+        kw["rule"] = rule
     run(algorithm, env, episodes=10, **kw)  # compile (or load the cache) outside the timing
     compiled = steps_per_second(lambda: run(algorithm, env, episodes=episodes, **kw).steps)
-    rng = np.random.default_rng(0)
-    if algorithm in PREDICTION_ALGORITHMS:
-        plain = steps_per_second(
-            lambda: plain_prediction(algorithm, env, policy, plain_episodes, rng)
-        )
-    else:
-        plain = steps_per_second(lambda: plain_control(algorithm, env, plain_episodes, rng))
+    plain = steps_per_second(
+        lambda: run(algorithm, env, episodes=plain_episodes, compiled=False, **kw).steps
+    )
     return compiled, plain
+
+
+def cold_compile_seconds() -> float:
+    """Seconds for a fresh process, with an empty numba cache, to run its first TD(0)
+    and its first SARSA experiment (one episode each), minus the imports."""
+    script = (
+        "import time; from tdlib.bench import settings; from tdlib.experiments import run; "
+        "from tdlib.worlds import cleaning_robot; env = cleaning_robot(); "
+        "t = time.perf_counter(); "
+        "[run(a, env, episodes=1, **settings(a, env)) for a in ('td0', 'sarsa')]; "
+        "print(time.perf_counter() - t)"
+    )
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        out = subprocess.run(
+            [sys.executable, "-c", script], env=env, capture_output=True, text=True, check=True
+        )
+    return float(out.stdout.split()[-1])
 
 
 def heaviest_experiment(env, runs: int, episodes: int) -> tuple[float, int]:
@@ -186,32 +139,41 @@ def main() -> None:
     )
     args = parser.parse_args()
     env = cleaning_robot()
-    episodes, plain_episodes = (20_000, 300) if args.quick else (400_000, 4_000)
+    episodes, plain_episodes = (20_000, 100) if args.quick else (400_000, 2_000)
     heavy_runs, heavy_episodes = (4, 20_000) if args.quick else (100, 700_000)
 
     rows = [
-        "| algorithm | run(): env-steps/s, 1 core | plain Python loop: env-steps/s | ratio |",
+        "| algorithm | run(): env-steps/s, 1 core | the same loops uncompiled | ratio |",
         "|---|---:|---:|---:|",
     ]
-    for algorithm in ALGORITHMS:
+    speed = {}
+    for algorithm in NAMES:
         compiled, plain = measure_algorithm(algorithm, env, episodes, plain_episodes)
+        speed[algorithm] = compiled
         ratio = compiled / plain
         rows.append(
             f"| {algorithm} | {compiled / 1e6:.1f} M | {plain / 1e3:.0f} k | {ratio:.0f}x |"
         )
         print(rows[-1], flush=True)
+    learner, _ = measure_algorithm("q_learning", env, episodes, 10, rule=learners_q_learning)
+    cold = cold_compile_seconds()
     seconds, steps = heaviest_experiment(env, heavy_runs, heavy_episodes)
     redraw = widget_redraw_ms()
     lines = [
         *rows,
         "",
+        f"A learner's Q-learning rule (`run(..., rule=fn)`, numpy max over a slice), compiled: "
+        f"{learner / 1e6:.1f} M env-steps/s, {learner / speed['q_learning']:.2f} of the "
+        "built-in rule's speed.",
+        f"Compile time with an empty cache, first TD(0) and first SARSA run of a fresh "
+        f"process: {cold:.1f} s.",
         f"Q-learning with the adversarial mu, {heavy_runs} runs x {heavy_episodes:,} episodes "
         f"({steps / 1e6:.0f} M env steps, {os.cpu_count()} cores): {seconds:.1f} s "
         f"({steps / seconds / 1e6:.1f} M env-steps/s).",
         f"TD(0) step-through widget, one Step click redrawn in the kernel: {redraw:.0f} ms "
         "(median).",
         "",
-        f"Settings: gamma={GAMMA}, alpha={ALPHA}, epsilon={EPSILON}, lambda={LAM}, "
+        f"Settings: gamma={GAMMA}, alpha={ALPHA}, epsilon={EPSILON}, lambda={LAM}, n={N}, "
         "exploring starts; best of 3 timings; numbers from `make bench` on the machine that "
         "last ran it.",
     ]

@@ -25,18 +25,8 @@ from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
-from numba.extending import register_jitable
 
-from tdlib.algorithms import (
-    BEFORE,
-    CODE,
-    CONTROL,
-    TABLE,
-    Hyper,
-    check_hyper,
-    check_rule,
-    loops_with_rule,
-)
+from tdlib.algorithms import BEFORE, CONTROL, Algorithm, Hyper, check_hyper, loop, loops_for
 from tdlib.policies import epsilon_greedy_action, epsilon_soft_action
 from tdlib.rules import (
     LOG_FIELDS,
@@ -54,12 +44,23 @@ from tdlib.rules import (
 )
 from tdlib.worlds import Outcomes, check_world, exploring_start, sample_transition, uniform_index
 
-# By control code, from the table: whether the algorithm chooses a' before its update,
-# keeps traces, and reads back the episode so far (n-step).
-_BY_CODE = sorted((a for a in TABLE if a.family == CONTROL), key=lambda a: a.code)
-CHOOSES_FIRST = tuple(a.chooses_next == BEFORE for a in _BY_CODE)
-TRACED = tuple(a.traced for a in _BY_CODE)
-KEEPS_EPISODE = tuple("n" in a.takes for a in _BY_CODE)
+# The algorithm these loops run and what its table entry says: placeholders here; set in
+# each algorithm's copy of the loops (tdlib.algorithms.loops_for, from constants()), where
+# numba drops every other algorithm's branch.
+ALGORITHM: str | None = None
+CHOOSES_FIRST = False  # a' is chosen before the update
+TRACED = False  # keeps eligibility traces
+KEEPS_EPISODE = False  # reads back the episode so far (n-step)
+
+
+def constants(entry: Algorithm) -> dict[str, object]:
+    """The module constants of ``entry``'s copy of the loops, from its table entry."""
+    return {
+        "ALGORITHM": entry.name,
+        "CHOOSES_FIRST": entry.chooses_next == BEFORE,
+        "TRACED": entry.traced,
+        "KEEPS_EPISODE": "n" in entry.takes,
+    }
 
 
 class Task(NamedTuple):
@@ -126,7 +127,7 @@ def run_state(
     )
 
 
-@register_jitable(inline="always")
+@loop(inline="always")
 def behave(world: Outcomes, task: Task, Q: np.ndarray, state: int, epsilon: float, rng) -> int:
     """The action the agent takes in ``state``: epsilon-greedy on Q, or mu's action
     ``task.behaviour[state]`` with epsilon exploration when ``task.use_behaviour``; over
@@ -137,7 +138,7 @@ def behave(world: Outcomes, task: Task, Q: np.ndarray, state: int, epsilon: floa
     return epsilon_greedy_action(Q, state, n_actions, epsilon, rng)
 
 
-@register_jitable(inline="always")
+@loop(inline="always")
 def log_control(
     log: Log,
     k: int,
@@ -175,7 +176,7 @@ def log_control(
                 log.traces[k, s, a] = trace[s, a]
 
 
-@register_jitable
+@loop
 def n_step_sarsa_updates(
     hyper: Hyper, run: RunState, log: Log, t: int, done: bool, k: int
 ) -> tuple[int, bool]:
@@ -227,7 +228,7 @@ def n_step_sarsa_updates(
     return k, finite
 
 
-@register_jitable
+@loop(inline="always")
 def control_episode(
     world: Outcomes, task: Task, hyper: Hyper, run: RunState, log: Log, episode: int
 ) -> tuple[float, int, bool]:
@@ -247,17 +248,15 @@ def control_episode(
         ``(summed reward, steps, finite)``; ``finite`` is False if a TD error became inf
         or NaN (the episode stops there).
     """
-    if not 0 <= hyper.code < len(CHOOSES_FIRST):
-        raise ValueError("unknown control algorithm code")
     rng, Q, trace = run.rng, run.values, run.trace
-    if TRACED[hyper.code]:
+    if TRACED:
         for s in range(trace.shape[0]):
             for a in range(trace.shape[1]):
                 trace[s, a] = 0.0
     rate = hyper.epsilon
     if hyper.epsilon_halflife > 0.0:
         rate = hyper.epsilon / (1.0 + episode / hyper.epsilon_halflife)
-    chooses_first = CHOOSES_FIRST[hyper.code]
+    chooses_first = CHOOSES_FIRST
     state = exploring_start(task.starts, rng)
     if task.random_first_action:
         action = uniform_index(world.n_actions[state], rng)
@@ -270,19 +269,17 @@ def control_episode(
         next_state, reward, done = sample_transition(world, state, action, rng)
         n_next = world.n_actions[next_state]
         total += reward
-        keeps = KEEPS_EPISODE[hyper.code]
-        if keeps:
+        if KEEPS_EPISODE:
             run.states[t + 1], run.rewards[t] = next_state, reward
         next_action = 0
         if chooses_first and not done:
             next_action = behave(world, task, Q, next_state, rate, rng)
-        if keeps:
+        if KEEPS_EPISODE:
             run.actions[t + 1] = next_action
         table = Q  # the table the update writes (Double Q-learning: one of its two)
         logged = False  # whether the branch logged its own updates (n-step: several)
         old = Q[state, action]
-        code = hyper.code
-        if code == CODE.sarsa:
+        if ALGORITHM == "sarsa":
             target, delta = sarsa_update(
                 Q,
                 state,
@@ -294,7 +291,7 @@ def control_episode(
                 hyper.alpha,
                 hyper.gamma,
             )
-        elif code == CODE.expected_sarsa:
+        elif ALGORITHM == "expected_sarsa":
             target, delta = expected_sarsa_update(
                 Q,
                 state,
@@ -307,7 +304,7 @@ def control_episode(
                 rate,
                 n_next,
             )
-        elif code == CODE.q_learning:
+        elif ALGORITHM == "q_learning":
             target, delta = q_learning_update(
                 Q,
                 state,
@@ -319,7 +316,7 @@ def control_episode(
                 hyper.gamma,
                 n_next,
             )
-        elif code == CODE.sarsa_lambda:
+        elif ALGORITHM == "sarsa_lambda":
             target, delta = sarsa_lambda_update(
                 Q,
                 trace,
@@ -334,7 +331,7 @@ def control_episode(
                 hyper.lam,
                 hyper.kind,
             )
-        elif code == CODE.watkins_q_lambda:
+        elif ALGORITHM == "watkins_q_lambda":
             target, delta = watkins_q_lambda_update(
                 Q,
                 trace,
@@ -350,12 +347,12 @@ def control_episode(
                 hyper.kind,
                 n_next,
             )
-        elif code == CODE.n_step_sarsa:
+        elif ALGORITHM == "n_step_sarsa":
             k, finite = n_step_sarsa_updates(hyper, run, log, t, done, k)
             logged = True
             if not finite:
                 return total, t + 1, False
-        elif code == CODE.double_q_learning:
+        elif ALGORITHM == "double_q_learning":
             first_table = rng.random() < 0.5  # the fair coin
             table = run.tables[0] if first_table else run.tables[1]
             other = run.tables[1] if first_table else run.tables[0]
@@ -375,7 +372,7 @@ def control_episode(
             )
             Q[state, action] = run.tables[0][state, action] + run.tables[1][state, action]
         else:
-            raise ValueError("unknown control algorithm code")
+            raise ValueError("no control loop for this algorithm")
         if not chooses_first and not done:
             next_action = behave(world, task, Q, next_state, rate, rng)
         if not logged:  # one update, of (s, a)
@@ -403,7 +400,7 @@ def control_episode(
     return total, hyper.max_steps, True
 
 
-@register_jitable
+@loop
 def control_episodes(
     world: Outcomes, task: Task, hyper: Hyper, run: RunState, log: Log, first: int, last: int
 ) -> int:
@@ -492,12 +489,7 @@ def record_episode(
         behaviour=behaviour,
         max_steps=max_steps,
     )
-    loop = control_episode
-    if rule is not None:
-        module = sys.modules[__name__]
-        loop = loops_with_rule(module, entry, check_rule(entry, rule), compiled=False)[
-            "control_episode"
-        ]
+    episode_with = loops_for(sys.modules[__name__], entry, rule)["control_episode"]
     Q = np.array(Q, dtype=float)
     if Q.shape != (env.n_states, env.n_actions):
         raise ValueError(f"Q must have shape ({env.n_states}, {env.n_actions}), got {Q.shape}")
@@ -516,7 +508,7 @@ def record_episode(
         np.zeros((hyper.max_steps, LOG_FIELDS)),
         np.zeros((hyper.max_steps if entry.traced else 0, *table)),
     )
-    _, length, _ = loop(env.outcomes, task, hyper, run, log, 0)
+    _, length, _ = episode_with(env.outcomes, task, hyper, run, log, 0)
     updates = [
         logged_update(t + 1, row, log.traces[t].copy() if entry.traced else None)
         for t, row in enumerate(log.rows[:length])

@@ -19,7 +19,6 @@ import tempfile
 import threading
 import time
 import warnings
-import weakref
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from concurrent.futures import wait as wait_for
@@ -40,7 +39,7 @@ from tdlib.algorithms import (
     Hyper,
     check_hyper,
     check_rule,
-    loops_with_rule,
+    loops_for,
     names,
 )
 from tdlib.dp import policy_probabilities
@@ -165,21 +164,34 @@ def _prune(keep: Path) -> None:
                 pass
 
 
-def _compile(function, *, cache: bool = True, nrt: bool = False):
+def _compile(function, *, folder: str | None = None):
+    """``function`` compiled with numba, without reference counting (the loops allocate
+    nothing); cached on disk in ``folder`` of the cache, or not cached when None."""
+    if folder is None:
+        return numba.njit(nogil=True)(function)
     previous = numba.config.CACHE_DIR
-    numba.config.CACHE_DIR = os.environ.get("NUMBA_CACHE_DIR") or _cache_dir()
+    numba.config.CACHE_DIR = os.path.join(os.environ.get("NUMBA_CACHE_DIR") or _cache_dir(), folder)
     try:
-        return numba.njit(cache=cache, nogil=True, _nrt=nrt)(function)
+        return numba.njit(cache=True, nogil=True, _nrt=False)(function)
     finally:
         numba.config.CACHE_DIR = previous
 
 
 _MODULES = {PREDICTION: prediction, CONTROL: control}
 _KERNELS = {PREDICTION: "prediction_episodes", CONTROL: "control_episodes"}
-_LOOPS = {family: getattr(_MODULES[family], name) for family, name in _KERNELS.items()}
-_COMPILED = {family: _compile(loop) for family, loop in _LOOPS.items()}
-# A learner's function -> {algorithm: the compiled copy of its family's kernel}.
-_FOR_LEARNERS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_COMPILED: dict[str, Any] = {}  # algorithm -> its copy of the family's kernel, compiled
+
+
+def kernel_for(entry: Algorithm, *, compiled: bool = True):
+    """The kernel that runs ``entry``: its copy of the family's loops
+    (``tdlib.algorithms.loops_for``), compiled on first use and cached on disk, one
+    folder per algorithm, or as Python."""
+    kernel = loops_for(_MODULES[entry.family], entry)[_KERNELS[entry.family]]
+    if not compiled:
+        return kernel
+    if entry.name not in _COMPILED:
+        _COMPILED[entry.name] = _compile(kernel, folder=entry.name)
+    return _COMPILED[entry.name]
 
 
 @dataclass
@@ -325,11 +337,10 @@ def run(
         max_steps=max_steps,
         record_every=record_every,
     )
-    family = setup.entry.family
     if rule is not None:
         kernel, compiled = _learner_kernel(setup, check_rule(setup.entry, rule), compiled)
     else:
-        kernel = _COMPILED[family] if compiled else _LOOPS[family]
+        kernel = kernel_for(setup.entry, compiled=compiled)
     completed, diverged, interrupted = _execute(
         kernel,
         setup,
@@ -376,38 +387,37 @@ def _learner_kernel(setup: Prepared, rule: Callable, compiled: bool):
     """The kernel that runs a learner's ``rule`` in place of the algorithm's, and whether
     it is compiled.
 
-    Compiled, the copied loops are typed for the rule here, in the calling thread (with a
-    notice when that takes seconds), so that a rule numba rejects falls back to the
-    uncompiled loops with one message naming the line it rejected.
+    Compiled, the algorithm's copy of the loops with the rule is typed here, in the
+    calling thread (with a notice when that takes seconds), so that a rule numba rejects
+    falls back to the uncompiled copy with one message naming the line it rejected.
     """
-    family, name = setup.entry.family, rule.__name__
-    module = _MODULES[family]
+    entry, name = setup.entry, rule.__name__
+    module, kernel_name = _MODULES[entry.family], _KERNELS[entry.family]
     if not compiled:
-        return loops_with_rule(module, setup.entry, rule, compiled=False)[_KERNELS[family]], False
-    kernels = _FOR_LEARNERS.setdefault(rule, {})
-    kernel = kernels.get(setup.entry.name)
-    if kernel is None:
-        kernel = loops_with_rule(module, setup.entry, rule, compiled=True)[_KERNELS[family]]
+        return loops_for(module, entry, rule)[kernel_name], False
+    namespace = loops_for(module, entry, rule, jit_rule=True)
+    fresh = "compiled kernel" not in namespace
+    kernel = namespace.setdefault("compiled kernel", _compile(namespace[kernel_name]))
     started = time.perf_counter()
     try:
         kernel(setup.world, setup.task, setup.hyper, setup.states[0], _no_log(setup), 0, 0)
     except NumbaError as error:
+        namespace.pop("compiled kernel")
         warnings.warn(
             f"numba cannot compile {name}: {_rejected_line(error, rule)}. "
             "Running the uncompiled loop instead (the same numbers, much slower).",
             RuleNotice,
             stacklevel=3,
         )
-        return loops_with_rule(module, setup.entry, rule, compiled=False)[_KERNELS[family]], False
+        return loops_for(module, entry, rule)[kernel_name], False
     seconds = time.perf_counter() - started
-    if setup.entry.name not in kernels and seconds > 1.0:
+    if fresh and seconds > 1.0:
         warnings.warn(
-            f"compiled {name} into the {family} engine in {seconds:.1f} s "
+            f"compiled {name} into the {entry.name} engine in {seconds:.1f} s "
             "(once per function; later runs start at once)",
             RuleNotice,
             stacklevel=3,
         )
-    kernels[setup.entry.name] = kernel
     return kernel, True
 
 

@@ -22,9 +22,8 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-from numba.extending import register_jitable
 
-from tdlib.algorithms import CODE, PREDICTION, Hyper, check_hyper, check_rule, loops_with_rule
+from tdlib.algorithms import PREDICTION, Hyper, check_hyper, loop, loops_for
 from tdlib.dp import policy_probabilities
 from tdlib.policies import sample_action
 from tdlib.rules import (
@@ -41,6 +40,16 @@ from tdlib.rules import (
 )
 from tdlib.validation import all_finite, check_positive_int
 from tdlib.worlds import Outcomes, exploring_start, sample_transition
+
+# The algorithm these loops run: None here; its name in each algorithm's copy of them
+# (tdlib.algorithms.loops_for), where numba drops every other algorithm's branch.
+ALGORITHM: str | None = None
+
+
+def constants(entry) -> dict[str, object]:
+    """The module constants of ``entry``'s copy of the loops."""
+    return {"ALGORITHM": entry.name}
+
 
 # Batch updating sweeps until no value moves by more than this in a sweep.
 BATCH_TOLERANCE = 1e-10
@@ -155,7 +164,7 @@ class Episode:
         )
 
 
-@register_jitable(inline="always")
+@loop(inline="always")
 def sample_into(
     world: Outcomes, probs: np.ndarray, start: int, rng: np.random.Generator, run: RunState
 ) -> Trajectory:
@@ -185,7 +194,7 @@ def sample_into(
     return Trajectory(run.states, run.actions, run.rewards, max_steps, False)
 
 
-@register_jitable(inline="always")
+@loop(inline="always")
 def log_prediction(
     log: Log,
     k: int,
@@ -217,7 +226,7 @@ def log_prediction(
         )
 
 
-@register_jitable(inline="always")
+@loop(inline="always")
 def log_trace(log: Log, k: int, trace: np.ndarray) -> None:
     """Copy the traces after update ``k`` into ``log.traces``, if it has rows."""
     if log.traces.shape[0] > 0:
@@ -225,7 +234,7 @@ def log_trace(log: Log, k: int, trace: np.ndarray) -> None:
             log.traces[k, s] = trace[s]
 
 
-@register_jitable(inline="always")
+@loop(inline="always")
 def learn_td0(U: np.ndarray, episode: Trajectory, hyper: Hyper, log: Log) -> None:
     """Apply the TD(0) rule at each transition of one episode, in order.
 
@@ -251,7 +260,7 @@ def learn_td0(U: np.ndarray, episode: Trajectory, hyper: Hyper, log: Log) -> Non
         log_prediction(log, t, episode, t, t + 1, old, target, delta, U[s])
 
 
-@register_jitable
+@loop(inline="always")
 def learn_td_lambda(
     U: np.ndarray, trace: np.ndarray, episode: Trajectory, hyper: Hyper, log: Log
 ) -> None:
@@ -285,7 +294,7 @@ def learn_td_lambda(
         log_trace(log, t, trace)
 
 
-@register_jitable
+@loop(inline="always")
 def learn_true_online_td_lambda(
     U: np.ndarray, trace: np.ndarray, episode: Trajectory, hyper: Hyper, log: Log
 ) -> None:
@@ -316,7 +325,7 @@ def learn_true_online_td_lambda(
         log_trace(log, t, trace)
 
 
-@register_jitable
+@loop(inline="always")
 def learn_mc(U: np.ndarray, episode: Trajectory, hyper: Hyper, log: Log) -> None:
     """Constant-alpha every-visit Monte Carlo at the end of one episode.
 
@@ -337,7 +346,7 @@ def learn_mc(U: np.ndarray, episode: Trajectory, hyper: Hyper, log: Log) -> None
         log_prediction(log, k, episode, t, t + 1, old, ret, delta, U[s])
 
 
-@register_jitable
+@loop(inline="always")
 def learn_n_step_td(U: np.ndarray, episode: Trajectory, hyper: Hyper, log: Log) -> None:
     """n-step TD over one episode (Sutton & Barto 2018, section 7.1).
 
@@ -368,25 +377,25 @@ def learn_n_step_td(U: np.ndarray, episode: Trajectory, hyper: Hyper, log: Log) 
         log_prediction(log, tau, episode, tau, end, old, target, delta, U[s])
 
 
-@register_jitable(inline="always")
+@loop(inline="always")
 def learn(U: np.ndarray, trace: np.ndarray, episode: Trajectory, hyper: Hyper, log: Log):
-    """Learn from one episode with the algorithm ``hyper.code``: the family's one
-    dispatch on the code. An unknown code raises."""
-    if hyper.code == CODE.td0:
+    """Learn from one episode with the algorithm ``ALGORITHM``: the family's one dispatch.
+    An algorithm without a branch raises."""
+    if ALGORITHM == "td0":
         learn_td0(U, episode, hyper, log)
-    elif hyper.code == CODE.td_lambda:
+    elif ALGORITHM == "td_lambda":
         learn_td_lambda(U, trace, episode, hyper, log)
-    elif hyper.code == CODE.mc:
+    elif ALGORITHM == "mc":
         learn_mc(U, episode, hyper, log)
-    elif hyper.code == CODE.n_step_td:
+    elif ALGORITHM == "n_step_td":
         learn_n_step_td(U, episode, hyper, log)
-    elif hyper.code == CODE.true_online_td_lambda:
+    elif ALGORITHM == "true_online_td_lambda":
         learn_true_online_td_lambda(U, trace, episode, hyper, log)
     else:
-        raise ValueError("unknown prediction algorithm code")
+        raise ValueError("no prediction loop for this algorithm")
 
 
-@register_jitable
+@loop
 def keep_for_batch(batch: Batch, episode: Trajectory, gamma: float) -> None:
     """Append the episode's transitions (and the return after each) to ``batch``."""
     first = batch.size[0]
@@ -403,7 +412,7 @@ def keep_for_batch(batch: Batch, episode: Trajectory, gamma: float) -> None:
     batch.size[0] = first + episode.length
 
 
-@register_jitable
+@loop
 def batch_update(U: np.ndarray, batch: Batch, hyper: Hyper) -> bool:
     """Batch updating (Sutton & Barto 2018, section 6.3): every kept transition's
     increment is computed with U held fixed, U moves by their sum, and the sweep repeats
@@ -426,7 +435,7 @@ def batch_update(U: np.ndarray, batch: Batch, hyper: Hyper) -> bool:
         for i in range(batch.size[0]):
             s = batch.states[i]
             old = scratch[s]
-            if hyper.code == CODE.td0:
+            if ALGORITHM == "td0":
                 td0_update(
                     scratch,
                     s,
@@ -436,7 +445,7 @@ def batch_update(U: np.ndarray, batch: Batch, hyper: Hyper) -> bool:
                     hyper.alpha,
                     hyper.gamma,
                 )
-            elif hyper.code == CODE.mc:
+            elif ALGORITHM == "mc":
                 mc_update(scratch, s, batch.returns[i], hyper.alpha)
             else:
                 raise ValueError("batch updating is defined for td0 and mc only")
@@ -453,7 +462,7 @@ def batch_update(U: np.ndarray, batch: Batch, hyper: Hyper) -> bool:
     return False
 
 
-@register_jitable
+@loop
 def prediction_episodes(
     world: Outcomes, task: Task, hyper: Hyper, run: RunState, log: Log, first: int, last: int
 ) -> int:
@@ -548,7 +557,7 @@ def sample_episode(
     else:
         s0 = env.start_state
     run = episode_buffers(env.n_states, max_steps)
-    episode = sample_into(env.outcomes, probs, s0, rng, run)
+    episode = sample_into(env.outcomes, probs, s0, rng, run)  # the same for every algorithm
     T = episode.length
     return Episode(
         run.states[: T + 1].copy(),
@@ -622,16 +631,13 @@ def learn_episode(
         trace=trace,
         epsilon=epsilon,
     )
-    loop = learn
-    if rule is not None:
-        module = sys.modules[__name__]
-        loop = loops_with_rule(module, entry, check_rule(entry, rule), compiled=False)["learn"]
+    learn_with = loops_for(sys.modules[__name__], entry, rule)["learn"]
     U = np.array(U, dtype=float)
     T = len(episode)
     log = Log(np.zeros((T, LOG_FIELDS)), np.zeros((T if entry.traced else 0, U.shape[0])))
     actions = np.full(T, -1, dtype=np.int64) if episode.actions is None else episode.actions
     trajectory = Trajectory(episode.states, actions, episode.rewards, T, episode.terminated)
-    loop(U, np.zeros_like(U), trajectory, hyper, log)
+    learn_with(U, np.zeros_like(U), trajectory, hyper, log)
     updates = [
         logged_update(k + 1, row, log.traces[k].copy() if entry.traced else None)
         for k, row in enumerate(log.rows)

@@ -38,7 +38,9 @@ class Outcomes(NamedTuple):
     ``(n_states, n_actions, n_outcomes)``, zero-padded; outcome i of ``(s, a)`` happens
     with ``prob[s, a, i]``, leads to ``next_state[s, a, i]`` and pays ``reward[s, a, i]``
     plus, where ``reward_sd`` is above 0, Normal(0, ``reward_sd``) noise. ``n_actions``,
-    shape ``(n_states,)``: state s has the actions ``0 .. n_actions[s] - 1``.
+    shape ``(n_states,)``: state s has the actions ``0 .. n_actions[s] - 1``. ``noisy``:
+    whether any reward is random (checked first, so that worlds without random rewards,
+    the grids, sample as fast as before).
     """
 
     prob: np.ndarray
@@ -47,6 +49,7 @@ class Outcomes(NamedTuple):
     reward_sd: np.ndarray
     terminated: np.ndarray
     n_actions: np.ndarray
+    noisy: bool
 
 
 class TabularWorld:
@@ -135,6 +138,7 @@ class TabularWorld:
             np.repeat(self.reward_sd[:, :, None], k, axis=2),
             self.outcome_terminated,
             np.array([len(row) for row in self.P], dtype=np.int64),
+            bool((self.reward_sd > 0).any()),
         )
 
     def _info(self, state: int) -> dict[str, Any]:
@@ -489,7 +493,7 @@ def sample_transition(
         cumulative += world.prob[state, action, i]
         if u < cumulative or i == k - 1:
             reward = world.reward[state, action, i]
-            if world.reward_sd[state, action, i] > 0.0:
+            if world.noisy and world.reward_sd[state, action, i] > 0.0:
                 reward += world.reward_sd[state, action, i] * rng.standard_normal()
             return world.next_state[state, action, i], reward, world.terminated[state, action, i]
     return world.next_state[state, action, 0], world.reward[state, action, 0], True  # k == 0

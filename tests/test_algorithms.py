@@ -1,6 +1,7 @@
 """The table of algorithms: everything that lists algorithms reads it, one validator serves
 every entry point, and each algorithm's loop-level numbers are pinned."""
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -42,9 +43,13 @@ def arguments(env, algorithm, **extra):
 def test_every_list_of_algorithms_is_the_table():
     assert ALGORITHMS == NAMES == tuple(a.name for a in TABLE)
     assert set(names(PREDICTION)) | set(names(CONTROL)) == set(NAMES)
-    for family in (PREDICTION, CONTROL):
-        codes = [a.code for a in TABLE if a.family == family]
-        assert codes == list(range(len(codes)))
+    from tdlib import control, prediction
+
+    for module, family in ((prediction, PREDICTION), (control, CONTROL)):
+        source = Path(module.__file__).read_text()
+        branches = re.findall(r'ALGORITHM == "(\w+)"', source)
+        assert set(branches) >= set(names(family))  # a branch for each of the family
+        assert set(branches) <= set(names(family))  # and none for another
     for a in TABLE:
         assert getattr(rules, a.rule.__name__) is a.rule  # a rule of tdlib.rules
         assert a.takes <= set(OPTIONS)
@@ -111,33 +116,43 @@ def test_an_unused_argument_raises_the_same_error_from_every_entry_point(env, na
         assert str(error.value) == expected
 
 
-def test_an_unknown_code_fails_loudly(env):
-    kw = arguments(env, "sarsa", episodes=1)
-    setup = run.__globals__["_prepare"](
-        "sarsa",
+def test_an_algorithm_without_a_branch_fails_loudly(env):
+    from dataclasses import replace
+
+    from tdlib import control, prediction
+
+    for module, name in ((prediction, "td0"), (control, "sarsa")):
+        stranger = replace(BY_NAME[name], name="stranger")
+        kernel = algorithms.loops_for(module, stranger)[f"{module.__name__[6:]}_episodes"]
+        with pytest.raises(ValueError, match="no .* loop for this algorithm"):
+            run.__globals__["_execute"](
+                kernel, _prepared(env, name), workers=1, progress=False, chunk=10
+            )
+
+
+def _prepared(env, name):
+    kw = arguments(env, name)
+    return run.__globals__["_prepare"](
+        name,
         env,
+        episodes=1,
         runs=1,
         seed=0,
-        lam=None,
-        n=None,
+        lam=kw.get("lam"),
+        n=kw.get("n"),
         trace=None,
         batch=False,
+        epsilon=kw.get("epsilon"),
         epsilon_halflife=None,
         behaviour=None,
+        policy=kw.get("policy"),
+        exploring_starts=True,
         init=0.0,
         max_steps=10,
         record_every=None,
-        policy=None,
-        **{k: v for k, v in kw.items() if k != "exploring_starts"},
-        exploring_starts=True,
+        alpha=0.1,
+        gamma=0.9,
     )
-    from tdlib import control, experiments
-
-    log = experiments._no_log(setup)
-    bad = setup.hyper._replace(code=99)
-    for kernel in (control.control_episodes, experiments._COMPILED[CONTROL]):
-        with pytest.raises(ValueError, match="unknown control algorithm code"):
-            kernel(setup.world, setup.task, bad, setup.states[0], log, 0, 1)
 
 
 # After 50 seeded episodes of each algorithm on the 4x3 world: the sum of U or Q, the sum
