@@ -5,13 +5,18 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: lab test lint bench html present
+.PHONY: lab test test-fast lint bench html present
 
 lab: $(STAMP)
 	$(BIN)/jupyter lab --notebook-dir=notebooks --ip=127.0.0.1 --allow-root
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
+
+# The unit tests only: no notebook is executed, no browser started.
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest tests --ignore=tests/browser \
+		--ignore=tests/test_site.py --ignore=tests/test_notebook_widgets.py
 
 html: $(STAMP)
 	$(BIN)/python -m tdlib.site site $(if $(filter no,$(SOLUTIONS)),--no-solutions)
@@ -24,8 +29,8 @@ bench: $(STAMP)
 	$(BIN)/python -m tdlib.bench
 
 lint: $(STAMP)
-	$(BIN)/ruff check tdlib tests
-	$(BIN)/ruff format --check tdlib tests
+	$(BIN)/ruff check tdlib tests conftest.py
+	$(BIN)/ruff format --check tdlib tests conftest.py
 
 $(STAMP): environment.txt pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)

@@ -67,7 +67,7 @@ def value_iteration(
     _check_convention(convention)
     V = np.zeros(env.n_states)
     for _ in range(max_iterations):
-        new = action_values(env, V, gamma).max(axis=1)
+        new = own_actions(env, action_values(env, V, gamma)).max(axis=1)
         new[~env.nonterminal] = 0.0
         if np.max(np.abs(new - V)) < tol:
             return _in_convention(env, new, gamma, convention)
@@ -142,9 +142,15 @@ def greedy_policy(env, U: np.ndarray, gamma: float, *, convention: str = "utilit
     V = to_td_values(env, U, gamma) if convention == "utility" else np.asarray(U, dtype=float)
     Q = action_values(env, V, gamma)
     # Round so that floating-point noise does not decide between equal actions.
-    policy = np.round(Q, 12).argmax(axis=1)
+    policy = own_actions(env, np.round(Q, 12)).argmax(axis=1)
     policy[~env.nonterminal] = 0
     return policy
+
+
+def own_actions(env, Q: np.ndarray) -> np.ndarray:
+    """``Q`` with the actions a state does not have at -inf, for a max or an argmax over
+    each state's own actions (``env.action_mask``)."""
+    return np.where(env.action_mask, Q, -np.inf)
 
 
 def policy_probabilities(env, policy: np.ndarray) -> np.ndarray:
@@ -165,12 +171,12 @@ def policy_probabilities(env, policy: np.ndarray) -> np.ndarray:
             raise ValueError(
                 f"a deterministic policy must hold integer actions, got dtype {policy.dtype}"
             )
-        bad = live & ((policy < 0) | (policy >= env.n_actions))
+        bad = live & ((policy < 0) | (policy >= env.n_actions_at))
         if bad.any():
             s = int(np.flatnonzero(bad)[0])
             raise ValueError(
-                f"policy[{s}] = {policy[s]} is not an action; "
-                f"actions are in [0, {env.n_actions - 1}]"
+                f"policy[{s}] = {policy[s]} is not an action of state {s}; "
+                f"its actions are in [0, {env.n_actions_at[s] - 1}]"
             )
         probs = np.zeros((env.n_states, env.n_actions))
         probs[np.arange(env.n_states), np.clip(policy, 0, env.n_actions - 1)] = 1.0

@@ -305,9 +305,10 @@ class QView:
         self.triangles.set_array(values.reshape(-1))
         for text, value in zip(self.texts, values.reshape(-1), strict=True):
             text.set_text(f"{value:.{self.decimals}f}")
-        best = values.argmax(axis=1)
+        own = np.where(self.env.action_mask[self.states], values, -np.inf)  # its own actions
+        best = own.argmax(axis=1)
         # No arrow where the best value is tied: the greedy choice there is a coin toss.
-        undecided = (values == values.max(axis=1, keepdims=True)).sum(axis=1) > 1
+        undecided = (own == own.max(axis=1, keepdims=True)).sum(axis=1) > 1
         dx = np.where(undecided, 0.0, np.array([0.0, 0.18, 0.0, -0.18])[best])
         dy = np.where(undecided, 0.0, np.array([0.18, 0.0, -0.18, 0.0])[best])
         self.arrows.set_UVC(dx, dy)

@@ -33,9 +33,8 @@ def title_of(nb) -> str:
     return "untitled"
 
 
-def build_page(path: Path, out: Path, timeout: int = 600, solutions: bool = True) -> str:
-    """Execute ``path`` in a fresh kernel and write it as HTML into ``out``; returns its title.
-    With ``solutions=False`` the paragraphs that link to the solutions are left out."""
+def execute(path: Path, timeout: int = 600):
+    """``path`` executed in a fresh kernel, with its outputs and the widgets' state."""
     nb = nbformat.read(path, as_version=4)
     NotebookClient(
         nb,
@@ -43,6 +42,14 @@ def build_page(path: Path, out: Path, timeout: int = 600, solutions: bool = True
         kernel_name="python3",
         resources={"metadata": {"path": str(path.parent)}},
     ).execute()
+    return nb
+
+
+def build_page(path: Path, out: Path, solutions: bool = True, executed=execute) -> str:
+    """Write notebook ``path``, executed by ``executed(path)`` (default: in a fresh kernel),
+    as HTML into ``out``; returns its title. With ``solutions=False`` the paragraphs that
+    link to the solutions are left out."""
+    nb = executed(path)
     body, _ = HTMLExporter(template_name="lab").from_notebook_node(nb)
     if not solutions:
         body = without_solution_links(body)
@@ -61,19 +68,22 @@ def local_links_to_pages(body: str) -> str:
     return re.sub(r'href="(?![a-z]+://)([^"#]*)\.ipynb(#[^"]*)?"', r'href="\1.html\2"', body)
 
 
-def build_site(out: Path, solutions: bool = True) -> list[Path]:
+def build_site(out: Path, solutions: bool = True, executed=execute) -> list[Path]:
     """Build every page and the index into ``out`` (the solutions into ``out/solutions``
-    unless ``solutions`` is False); returns the pages written, in the index's order."""
+    unless ``solutions`` is False); returns the pages written, in the index's order.
+    ``executed(path)`` gives each notebook executed (default: in a fresh kernel; the tests
+    pass the executions nbval made)."""
     out.mkdir(parents=True, exist_ok=True)
     entries = []
     for path in sorted(NOTEBOOKS.glob("*.ipynb")):
-        entries.append((path.stem, build_page(path, out, solutions=solutions)))
+        entries.append((path.stem, build_page(path, out, solutions, executed)))
         print(f"built {path.stem}.html", flush=True)
     solved = []
     if solutions:
         (out / "solutions").mkdir(exist_ok=True)
         for path in sorted(SOLUTIONS.glob("*.ipynb")):
-            solved.append((f"solutions/{path.stem}", build_page(path, out / "solutions")))
+            page = build_page(path, out / "solutions", True, executed)
+            solved.append((f"solutions/{path.stem}", page))
             print(f"built solutions/{path.stem}.html", flush=True)
     items = "\n".join(
         f'<li><a href="{stem}.html">{html.escape(title)}</a></li>' for stem, title in entries

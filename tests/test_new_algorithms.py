@@ -282,6 +282,13 @@ def test_the_maximization_bias_world():
     q_star = dp.action_values(env, dp.value_iteration(env, 1.0, convention="td"), 1.0)
     assert q_star[env.A, LEFT_OF_A] == pytest.approx(-0.1)
     assert q_star[env.A, 1] == 0.0
+    # B with one action: its row has a column B does not have, which the max must skip.
+    narrow = maximization_bias(n_actions=1)
+    v = dp.value_iteration(narrow, 1.0, convention="td")
+    assert (
+        v[narrow.B] == pytest.approx(-0.1)
+        and dp.greedy_policy(narrow, v, 1.0, convention="td")[narrow.B] == 0
+    )
     state, _ = env.reset(seed=1)
     with pytest.raises(ValueError, match=r"action must be an integer in \[0, 1\], got 2"):
         env.step(2)

@@ -19,9 +19,10 @@ PAGES = [(p, p.stem) for p in NOTEBOOKS] + [(p, f"solutions/{p.stem}") for p in 
 
 
 @pytest.fixture(scope="module")
-def site(tmp_path_factory):
+def site(tmp_path_factory, executed):
+    """The site built from the executions nbval made in this session (tests/notebook_runs)."""
     out = tmp_path_factory.mktemp("site")
-    build_site(out)
+    build_site(out, executed=lambda path: executed(path).nb)
     return out
 
 
@@ -63,7 +64,7 @@ def test_each_page_shows_its_check_numbers_and_links_to_pages(site, path, name):
 def test_a_students_edition_leaves_the_solutions_out(tmp_path, monkeypatch):
     built = []  # executing the notebooks is test_each_page's job; here only what is built
 
-    def build_page(path, out, solutions):
+    def build_page(path, out, solutions, executed):
         assert not solutions
         built.append(path)
         return path.stem

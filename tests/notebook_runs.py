@@ -1,0 +1,209 @@
+"""One execution per notebook: nbval's, reused by the widget probes and the site test.
+
+A pytest plugin (loaded by the root ``conftest.py``). nbval runs each notebook's cells in
+a kernel of its own; right after the last cell, in that same kernel, an item of this
+plugin reads the widgets' state, keeps the executed notebook (the outputs nbval saw, the
+widget state) for ``tests/test_site.py``, and runs the notebook's widget probe (clicks and
+slider moves, ``PROBES``) for ``tests/test_notebook_widgets.py``. Both test files get
+what they need through the fixtures below, which execute a notebook themselves (nbclient)
+only when nbval did not run it in this session (a test file run on its own).
+
+Notebooks run before the other tests, so that their executions are there to reuse.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import textwrap
+from pathlib import Path
+
+import nbformat
+import pytest
+from nbclient import NotebookClient
+from nbval.plugin import IPyNbCell, IPyNbFile
+
+NOTEBOOKS = Path(__file__).resolve().parent.parent / "notebooks"
+KEPT = pytest.StashKey[dict]()
+
+# Every widget the notebook made, in the order it made them (nbval keeps no Out history).
+FIND = """
+import html
+import ipywidgets
+from ipywidgets.widgets.widget import _instances
+from tdlib.widgets import ControlStepThrough, LivePlot, PredictionStepThrough
+shown = list(_instances.values())
+def first(kind, skip=0):
+    return [w for w in shown if isinstance(w, kind)][skip]
+"""
+STATE = """
+import json as _json, ipywidgets as _widgets
+print(_json.dumps(_widgets.Widget.get_manager_state(drop_defaults=True)))
+"""
+
+# What a learner does with each notebook's widgets, run in the notebook's kernel after
+# its last cell; tests/test_notebook_widgets.py checks what they print.
+PROBES = {
+    "01_td0_walkthrough.ipynb": """
+        w = first(PredictionStepThrough)
+        for _ in range(3):
+            w.step_button.click()
+        image_3 = w.image.value
+        print("k3:", html.unescape(w.arithmetic.value))
+        w.back_button.click()
+        print("k2:", html.unescape(w.arithmetic.value))
+        print("image changed:", w.image.value != image_3)
+        w.alpha_slider.value = 0.5
+        print("alpha:", html.unescape(w.arithmetic.value))
+        """,
+    "02_td0_prediction.ipynb": """
+        plot = first(LivePlot)
+        before = plot.image.value
+        plot.controls["alpha"].value = 0.01
+        print("redrawn:", plot.image.value != before, plot.values["alpha"])
+        """,
+    "03_eligibility_traces.ipynb": """
+        plot = first(LivePlot)
+        before = plot.image.value
+        plot.controls["lam"].value = 0.9
+        print("redrawn:", plot.image.value != before, plot.values["lam"])
+        w = first(PredictionStepThrough)
+        w.step_button.click(); w.step_button.click()
+        print(html.unescape(w.arithmetic.value).count("<code>"), "states moved")
+        """,
+    "04_td_lambda.ipynb": """
+        pair = [w for w in shown if isinstance(w, ipywidgets.VBox) and len(w.children) == 2
+                and all(isinstance(c, PredictionStepThrough) for c in w.children)][0]
+        td0, td_lambda = pair.children
+        for _ in range(5):
+            td0.step_button.click()
+        print("linked k:", td_lambda.k)
+        changed = [int((w.values[5] != 0).sum()) for w in (td0, td_lambda)]
+        print("td0 changed:", changed[0], "td_lambda changed:", changed[1])
+        """,
+    **{
+        name: """
+        w = first(ControlStepThrough)
+        before = w.image.value
+        for _ in range(3):
+            w.step_button.click()
+        changed = bool((w.values[w.k] != w.values[0]).any())
+        print("Q changed:", changed, "image changed:", w.image.value != before)
+        w.back_button.click(); w.back_button.click()
+        print(html.unescape(w.arithmetic.value))
+        """
+        for name in ("06_sarsa.ipynb", "08_q_learning.ipynb")
+    },
+}
+
+
+class Kept:
+    """A notebook as executed: ``nb`` with outputs and widget state, ``probe`` the text
+    its widget probe printed (empty without one)."""
+
+    def __init__(self) -> None:
+        self.outputs: dict[int, list] = {}
+        self.nb = None
+        self.probe = ""
+
+
+def pytest_configure(config) -> None:
+    config.stash[KEPT] = {}
+
+
+def pytest_collection_modifyitems(session, config, items) -> None:
+    """Notebooks first; after each notebook's last cell, the item that keeps it."""
+    ordered = sorted(items, key=lambda item: not isinstance(item, IPyNbCell))
+    with_keepers = []
+    for i, item in enumerate(ordered):
+        with_keepers.append(item)
+        last_cell = isinstance(item, IPyNbCell) and (
+            i + 1 == len(ordered) or ordered[i + 1].parent is not item.parent
+        )
+        if last_cell:
+            with_keepers.append(KeepExecution.from_parent(item.parent, name="kept execution"))
+    items[:] = with_keepers
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_call(item):
+    yield
+    if isinstance(item, IPyNbCell):
+        kept = item.config.stash[KEPT].setdefault(Path(item.parent.path), Kept())
+        kept.outputs[item.cell_num] = copy.deepcopy(getattr(item, "test_outputs", []))
+
+
+class KeepExecution(pytest.Item):
+    """Runs in the notebook's kernel after its last cell: keeps the executed notebook and
+    runs its widget probe."""
+
+    def runtest(self) -> None:
+        notebook: IPyNbFile = self.parent
+        kept = self.config.stash[KEPT].setdefault(Path(notebook.path), Kept())
+        kernel = notebook.kernel
+        if kernel is None or not kernel.is_alive():
+            pytest.skip("the notebook's kernel is gone (a cell failed)")
+        state = json.loads(_execute(kernel.kc, STATE))
+        nb = copy.deepcopy(notebook.nb)
+        code_cells = [cell for cell in nb.cells if cell.cell_type == "code"]
+        for number, cell in enumerate(code_cells):
+            cell.outputs = kept.outputs.get(number, [])
+        nb.metadata["widgets"] = {"application/vnd.jupyter.widget-state+json": state}
+        kept.nb = nb
+        probe = PROBES.get(Path(notebook.path).name)
+        if probe:
+            kept.probe = _execute(kernel.kc, FIND + textwrap.dedent(probe))
+
+    def reportinfo(self):
+        return self.path, None, f"{self.parent.name}::kept execution"
+
+
+def _execute(client, code: str, timeout: float = 300) -> str:
+    """Run ``code`` in the kernel of ``client``; its stdout, or AssertionError on an error."""
+    text, errors = [], []
+
+    def hook(message) -> None:
+        kind, content = message["msg_type"], message["content"]
+        if kind == "stream" and content["name"] == "stdout":
+            text.append(content["text"])
+        elif kind == "error":
+            errors.append(f"{content['ename']}: {content['evalue']}")
+
+    client.execute_interactive(code, timeout=timeout, output_hook=hook)
+    assert not errors, errors
+    return "".join(text)
+
+
+def execute_alone(path: Path) -> Kept:
+    """Execute ``path`` with nbclient (when nbval did not run it), widget state and probe
+    included."""
+    nb = nbformat.read(path, as_version=4)
+    probe = PROBES.get(path.name)
+    if probe:
+        nb.cells.append(nbformat.v4.new_code_cell(FIND + textwrap.dedent(probe)))
+    client = NotebookClient(
+        nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(path.parent)}}
+    )
+    client.execute()
+    kept = Kept()
+    if probe:
+        last = nb.cells.pop()
+        kept.probe = "".join(o.get("text", "") for o in last.outputs if o.output_type == "stream")
+    kept.nb = nb
+    return kept
+
+
+@pytest.fixture(scope="session")
+def executed(request):
+    """``executed(path) -> Kept``: nbval's execution of the notebook if this session ran
+    it, else one of its own (made once)."""
+    store = request.config.stash[KEPT]
+
+    def get(path: Path) -> Kept:
+        path = Path(path).resolve()
+        kept = store.get(path)
+        if kept is None or kept.nb is None:
+            kept = store[path] = execute_alone(path)
+        return kept
+
+    return get
