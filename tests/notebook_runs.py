@@ -9,6 +9,9 @@ what they need through the fixtures below, which execute a notebook themselves (
 only when nbval did not run it in this session (a test file run on its own).
 
 Notebooks run before the other tests, so that their executions are there to reuse.
+Under pytest-xdist (``-n 2 --dist loadgroup``, as ``make test`` runs) the notebooks and
+the tests that reuse their executions form one group, run by one worker, and the browser
+tests another; the unit tests share out among the workers.
 """
 
 from __future__ import annotations
@@ -112,7 +115,8 @@ def pytest_configure(config) -> None:
 
 
 def pytest_collection_modifyitems(session, config, items) -> None:
-    """Notebooks first; after each notebook's last cell, the item that keeps it."""
+    """Notebooks first; after each notebook's last cell, the item that keeps it; the
+    notebooks and their users in one xdist group, the browser tests in another."""
     ordered = sorted(items, key=lambda item: not isinstance(item, IPyNbCell))
     with_keepers = []
     for i, item in enumerate(ordered):
@@ -122,6 +126,11 @@ def pytest_collection_modifyitems(session, config, items) -> None:
         )
         if last_cell:
             with_keepers.append(KeepExecution.from_parent(item.parent, name="kept execution"))
+    for item in with_keepers:
+        if isinstance(item, (IPyNbCell, KeepExecution)) or "executed" in item.fixturenames:
+            item.add_marker(pytest.mark.xdist_group("notebooks"))
+        elif "browser" in Path(item.path).parts:
+            item.add_marker(pytest.mark.xdist_group("browser"))
     items[:] = with_keepers
 
 

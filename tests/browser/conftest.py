@@ -152,10 +152,11 @@ def browser(chromium, tmp_path_factory):
 
 @pytest.fixture
 def notebook_page(lab, browser):
-    """Open a notebook in JupyterLab, run all cells, wait until done.
+    """Open a notebook in JupyterLab and (unless ``run=False``) run all cells, wait until
+    done.
 
-    Yields a function ``open_and_run(name) -> (panel, errors)``: the notebook's panel (a
-    playwright Locator) and the browser console errors so far.
+    Yields a function ``open_and_run(name, run=True) -> (panel, errors)``: the notebook's
+    panel (a playwright Locator) and the browser console errors so far.
 
     Kernels are shut down afterwards.
     """
@@ -168,11 +169,13 @@ def notebook_page(lab, browser):
     )
     page.on("pageerror", lambda error: errors.append(str(error)))
 
-    def open_and_run(name: str):
+    def open_and_run(name: str, run: bool = True):
         page.goto(f"{base}/lab/tree/{name}?token={token}&reset")
         page.wait_for_selector(f"{ACTIVE} .jp-Cell", timeout=60_000, state="attached")
         wait_idle(page)
         dismiss_news(page)
+        if not run:
+            return page.locator(ACTIVE), errors
         page.click("li.lm-MenuBar-item:has-text('Run')")
         page.click("li.lm-Menu-item:has-text('Run All Cells')")
         page.wait_for_function(ALL_CELLS_RUN, timeout=240_000)

@@ -1,5 +1,7 @@
-"""The course as learners use it: every notebook opened in JupyterLab in Chromium, run
-top to bottom, and its widgets clicked."""
+"""The course as learners use it, in JupyterLab in Chromium: the notebooks with widgets
+to click run top to bottom and their widgets clicked; every notebook opened and the link
+under its exercises followed to its solutions. (nbval runs every notebook already; the
+browser runs again only those whose widgets it clicks.)"""
 
 from __future__ import annotations
 
@@ -88,13 +90,15 @@ INTERACTIONS = {
 
 @pytest.mark.parametrize("name", NOTEBOOKS)
 def test_notebook_in_the_browser(notebook_page, artifacts, name):
-    panel, errors = notebook_page(name)
-    stderr = panel.locator(".jp-OutputArea-output[data-mime-type='application/vnd.jupyter.stderr']")
-    assert stderr.all_inner_texts() == [], f"{name} printed to stderr or raised"
-    if name in INTERACTIONS:
+    clicked = name in INTERACTIONS
+    panel, errors = notebook_page(name, run=clicked)
+    if clicked:
+        stderr = panel.locator(
+            ".jp-OutputArea-output[data-mime-type='application/vnd.jupyter.stderr']"
+        )
+        assert stderr.all_inner_texts() == [], f"{name} printed to stderr or raised"
         INTERACTIONS[name](panel)
-    widgets_area = panel.locator(".jp-OutputArea-child:has(.jupyter-widgets img)")
-    if widgets_area.count():
+        widgets_area = panel.locator(".jp-OutputArea-child:has(.jupyter-widgets img)")
         widgets_area.first.screenshot(
             path=str(artifacts / "screenshots" / f"{Path(name).stem}.png")
         )
