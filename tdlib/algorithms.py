@@ -422,6 +422,7 @@ def loops_for(
         return store[key]
     namespace = dict(vars(module))
     namespace.update(module.constants(entry))
+    suffix = entry.name if rule is None else f"{entry.name}__{rule.__name__}_{id(rule):x}"
     if rule is not None:
         namespace[entry.rule.__name__] = numba.njit(check_rule(entry, rule)) if jit_rule else rule
     for name, function in vars(module).items():
@@ -429,7 +430,9 @@ def loops_for(
             copy = FunctionType(
                 function.__code__, namespace, name, function.__defaults__, function.__closure__
             )
-            copy.__doc__, copy.__qualname__ = function.__doc__, function.__qualname__
+            # A name of its own: numba names compiled code after it, and a process that
+            # loads one algorithm's cached code beside another's must not mix them up.
+            copy.__doc__, copy.__qualname__ = function.__doc__, f"{name}__{suffix}"
             namespace[name] = register_jitable(inline=function.inline)(copy)
     store[key] = namespace
     return namespace

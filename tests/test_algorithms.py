@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from test_experiments import arguments  # the arguments every algorithm runs with
 
 from tdlib import algorithms, rules
 from tdlib.algorithms import BY_NAME, CONTROL, NAMES, OPTIONS, PREDICTION, TABLE, names, users
@@ -23,21 +24,6 @@ POST_EPISODE = [(1, 1), (1, 2), (1, 3), (1, 2), (1, 3), (2, 3), (3, 3), (4, 3)]
 @pytest.fixture(scope="module")
 def env():
     return cleaning_robot()
-
-
-def arguments(env, algorithm, **extra):
-    """Arguments every algorithm of the table runs with (read from its entry)."""
-    takes = BY_NAME[algorithm].takes
-    kw = {"alpha": 0.1, "gamma": 0.9, "exploring_starts": True}
-    if BY_NAME[algorithm].family == PREDICTION:
-        kw["policy"] = optimal_policy(env)
-    else:
-        kw["epsilon"] = 0.1
-    if "lam" in takes:
-        kw["lam"] = 0.7
-    if "n" in takes:
-        kw["n"] = 3
-    return {**kw, **extra}
 
 
 def test_every_list_of_algorithms_is_the_table():

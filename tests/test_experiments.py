@@ -303,3 +303,32 @@ def test_cliff_sarsa_is_safe_and_q_learning_walks_the_edge():
 def test_env_must_be_a_world():
     with pytest.raises(ValueError, match="env must be a tdlib world .*, got None"):
         run("td0", None, episodes=1, alpha=0.1, gamma=0.9, policy=np.zeros(12, dtype=int))
+
+
+def test_one_algorithms_cached_code_does_not_stand_in_for_anothers(tmp_path):
+    """A process that compiled one algorithm and then loads another's cached code gets
+    that other algorithm (their copies of the loops once shared compiled names)."""
+    import os
+    import subprocess
+    import sys
+
+    script = (
+        "import sys; import numpy as np; from tdlib.experiments import run; "
+        "from tdlib.worlds import random_walk, LEFT, RIGHT; "
+        "from tdlib.policies import random_policy; w = random_walk(5); "
+        "kw = dict(episodes=12, seed=9, alpha=0.01, gamma=1.0, batch=True, progress=False, "
+        "policy=random_policy(w, (LEFT, RIGHT))); "
+        "print(*(run(a, w, **kw).values[0].round(6).tolist() for a in sys.argv[1:]), sep=';')"
+    )
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+
+    def values(*algorithms):
+        out = subprocess.run(
+            [sys.executable, "-c", script, *algorithms], env=env, capture_output=True, text=True
+        )
+        assert out.returncode == 0, out.stderr
+        return out.stdout.strip().split(";")
+
+    (td0_first,) = values("td0")  # compiles TD(0) and caches it
+    mc, td0_from_cache = values("mc", "td0")  # compiles MC, then loads TD(0)
+    assert td0_from_cache == td0_first and mc != td0_first
