@@ -396,12 +396,17 @@ def loop(function: Callable | None = None, *, inline: str = "never"):
     return mark if function is None else mark(function)
 
 
-_COPIES: dict[tuple[str, str, bool], dict[str, Any]] = {}
+_COPIES: dict[tuple[str, str, bool, str], dict[str, Any]] = {}
 _LEARNERS_COPIES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def loops_for(
-    module: ModuleType, entry: Algorithm, rule: Callable | None = None, *, jit_rule: bool = False
+    module: ModuleType,
+    entry: Algorithm,
+    rule: Callable | None = None,
+    *,
+    jit_rule: bool = False,
+    variant: str = "",
 ) -> dict[str, Any]:
     """``entry``'s copy of its family's loops (the functions of ``module`` marked ``loop``).
 
@@ -412,17 +417,21 @@ def loops_for(
     function stands in for ``entry``'s rule wherever the loops call it (``jit_rule``: as a
     numba dispatcher, for a compiled run); the loops are otherwise the very same.
 
+    ``variant`` names a second, separate copy (numba remembers how it typed each copy's
+    functions, so compiling the same loops again with other options needs new ones).
+
     Returns:
         The copy's namespace: ``namespace["prediction_episodes"]`` is its kernel, which
         runs as Python and compiles with ``numba.njit``. Copies are made once and reused.
     """
-    key = (module.__name__, entry.name, jit_rule)
+    key = (module.__name__, entry.name, jit_rule, variant)
     store = _COPIES if rule is None else _LEARNERS_COPIES.setdefault(rule, {})
     if key in store:
         return store[key]
     namespace = dict(vars(module))
     namespace.update(module.constants(entry))
     suffix = entry.name if rule is None else f"{entry.name}__{rule.__name__}_{id(rule):x}"
+    suffix += f"_{variant}" if variant else ""
     if rule is not None:
         namespace[entry.rule.__name__] = numba.njit(check_rule(entry, rule)) if jit_rule else rule
     for name, function in vars(module).items():

@@ -48,8 +48,8 @@ def settings(algorithm: str, env) -> dict:
 
 
 def learners_q_learning(Q, state, action, reward, next_state, terminated, alpha, gamma, n_next):
-    """Q-learning as a learner writes it, with numpy's max over a slice."""
-    target = reward + gamma * (1.0 - terminated) * Q[next_state, :n_next].max()
+    """Q-learning as a learner writes it, with numpy's max over the row of s'."""
+    target = reward + gamma * (1.0 - terminated) * np.max(Q[next_state, :n_next])
     delta = target - Q[state, action]
     Q[state, action] += alpha * delta
     return target, delta
@@ -162,7 +162,8 @@ def main() -> None:
     lines = [
         *rows,
         "",
-        f"A learner's Q-learning rule (`run(..., rule=fn)`, numpy max over a slice), compiled: "
+        f"A learner's Q-learning rule (`run(..., rule=fn)`, `np.max` over the row of s'), "
+        "compiled: "
         f"{learner / 1e6:.1f} M env-steps/s, {learner / speed['q_learning']:.2f} of the "
         "built-in rule's speed.",
         f"Compile time with an empty cache, first TD(0) and first SARSA run of a fresh "

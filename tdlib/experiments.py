@@ -164,11 +164,13 @@ def _prune(keep: Path) -> None:
                 pass
 
 
-def _compile(function, *, folder: str | None = None):
-    """``function`` compiled with numba, without reference counting (the loops allocate
-    nothing); cached on disk in ``folder`` of the cache, or not cached when None."""
+def _compile(function, *, folder: str | None = None, nrt: bool = False):
+    """``function`` compiled with numba, by default without reference counting (the loops
+    allocate nothing, and counting references to the arrays they pass around makes them
+    several times slower); cached on disk in ``folder`` of the cache, or not cached when
+    None."""
     if folder is None:
-        return numba.njit(nogil=True)(function)
+        return numba.njit(nogil=True, _nrt=nrt)(function)
     previous = numba.config.CACHE_DIR
     numba.config.CACHE_DIR = os.path.join(os.environ.get("NUMBA_CACHE_DIR") or _cache_dir(), folder)
     try:
@@ -388,37 +390,47 @@ def _learner_kernel(setup: Prepared, rule: Callable, compiled: bool):
     it is compiled.
 
     Compiled, the algorithm's copy of the loops with the rule is typed here, in the
-    calling thread (with a notice when that takes seconds), so that a rule numba rejects
-    falls back to the uncompiled copy with one message naming the line it rejected.
+    calling thread (with a notice when that takes seconds): first without reference
+    counting, as tdlib's own kernels run; if the rule needs it (it makes arrays, for
+    example ``Q[s, :n].max()`` on a slice), with it, several times slower; if numba
+    rejects the rule, the run falls back to the uncompiled copy, with one message naming
+    the line (once per function).
     """
     entry, name = setup.entry, rule.__name__
     module, kernel_name = _MODULES[entry.family], _KERNELS[entry.family]
-    if not compiled:
-        return loops_for(module, entry, rule)[kernel_name], False
-    namespace = loops_for(module, entry, rule, jit_rule=True)
-    fresh = "compiled kernel" not in namespace
-    kernel = namespace.setdefault("compiled kernel", _compile(namespace[kernel_name]))
-    started = time.perf_counter()
-    try:
-        kernel(setup.world, setup.task, setup.hyper, setup.states[0], _no_log(setup), 0, 0)
-    except NumbaError as error:
-        namespace.pop("compiled kernel")
-        warnings.warn(
-            f"numba cannot compile {name}: {_rejected_line(error, rule)}. "
-            "Running the uncompiled loop instead (the same numbers, much slower).",
-            RuleNotice,
-            stacklevel=3,
-        )
-        return loops_for(module, entry, rule)[kernel_name], False
-    seconds = time.perf_counter() - started
-    if fresh and seconds > 1.0:
-        warnings.warn(
-            f"compiled {name} into the {entry.name} engine in {seconds:.1f} s "
-            "(once per function; later runs start at once)",
-            RuleNotice,
-            stacklevel=3,
-        )
-    return kernel, True
+    uncompiled = loops_for(module, entry, rule)
+    if not compiled or uncompiled.get("rejected"):
+        return uncompiled[kernel_name], False
+    started, failure = time.perf_counter(), None
+    for counting in (False, True):
+        namespace = loops_for(module, entry, rule, jit_rule=True, variant="nrt" * counting)
+        if "compiled kernel" in namespace:
+            return namespace["compiled kernel"], True
+        kernel = _compile(namespace[kernel_name], nrt=counting)
+        try:
+            kernel(setup.world, setup.task, setup.hyper, setup.states[0], _no_log(setup), 0, 0)
+        except NumbaError as error:
+            failure = failure or error
+            continue
+        seconds = time.perf_counter() - started
+        how = " with reference counting (it makes arrays: several times slower)" * counting
+        if seconds > 1.0 or counting:
+            warnings.warn(
+                f"compiled {name} into the {entry.name} engine{how} in {seconds:.1f} s "
+                "(once per function; later runs start at once)",
+                RuleNotice,
+                stacklevel=3,
+            )
+        namespace["compiled kernel"] = kernel
+        return kernel, True
+    uncompiled["rejected"] = True
+    warnings.warn(
+        f"numba cannot compile {name}: {_rejected_line(failure, rule)}. "
+        "Running the uncompiled loop instead (the same numbers, much slower).",
+        RuleNotice,
+        stacklevel=3,
+    )
+    return uncompiled[kernel_name], False
 
 
 def _rejected_line(error: NumbaError, rule: Callable) -> str:

@@ -158,3 +158,17 @@ def test_walk_throughs_and_widgets_take_a_learners_rule(env):
     stepper = ControlStepThrough(env, algorithm="q_learning", rule=my_q_learning)
     stepper.step_button.click()
     assert "max_a Q(" in stepper.arithmetic.value
+
+
+def q_learning_with_a_method_max(Q, state, action, reward, next_state, terminated, alpha, gamma, n):
+    target = reward + gamma * (1.0 - terminated) * Q[next_state, :n].max()
+    delta = target - Q[state, action]
+    Q[state, action] += alpha * delta
+    return target, delta
+
+
+def test_a_rule_that_makes_arrays_compiles_with_reference_counting(env):
+    kw = {"episodes": 50, "runs": 1, "seed": 3, "alpha": 0.2, "gamma": 0.9, "epsilon": 0.1}
+    with pytest.warns(RuleNotice, match="with reference counting"):
+        theirs = run("q_learning", env, rule=q_learning_with_a_method_max, **kw)
+    np.testing.assert_array_equal(theirs.values, run("q_learning", env, **kw).values)
