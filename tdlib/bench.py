@@ -48,7 +48,21 @@ def settings(algorithm: str, env) -> dict:
 
 
 def learners_q_learning(Q, state, action, reward, next_state, terminated, alpha, gamma, n_next):
-    """Q-learning as a learner writes it, with numpy's max over the row of s'."""
+    """Q-learning as a learner may write it: the max over s' with a loop."""
+    best = Q[next_state, 0]
+    for a in range(1, n_next):
+        best = max(best, Q[next_state, a])
+    target = reward + gamma * (1.0 - terminated) * best
+    delta = target - Q[state, action]
+    Q[state, action] += alpha * delta
+    return target, delta
+
+
+def learners_numpy_q_learning(
+    Q, state, action, reward, next_state, terminated, alpha, gamma, n_next
+):
+    """The same with numpy's max over the row of s' (numba compiles it only with
+    reference counting)."""
     target = reward + gamma * (1.0 - terminated) * np.max(Q[next_state, :n_next])
     delta = target - Q[state, action]
     Q[state, action] += alpha * delta
@@ -156,16 +170,20 @@ def main() -> None:
         )
         print(rows[-1], flush=True)
     learner, _ = measure_algorithm("q_learning", env, episodes, 10, rule=learners_q_learning)
+    numpy_learner, _ = measure_algorithm(
+        "q_learning", env, episodes // 10, 10, rule=learners_numpy_q_learning
+    )
     cold = cold_compile_seconds()
     seconds, steps = heaviest_experiment(env, heavy_runs, heavy_episodes)
     redraw = widget_redraw_ms()
     lines = [
         *rows,
         "",
-        f"A learner's Q-learning rule (`run(..., rule=fn)`, `np.max` over the row of s'), "
-        "compiled: "
-        f"{learner / 1e6:.1f} M env-steps/s, {learner / speed['q_learning']:.2f} of the "
-        "built-in rule's speed.",
+        f"A learner's Q-learning rule (`run(..., rule=fn)`), compiled: with a loop for the "
+        f"max, {learner / 1e6:.1f} M env-steps/s, {learner / speed['q_learning']:.2f} of the "
+        f"built-in rule's speed; with `np.max(Q[s', :n])` (reference counting), "
+        f"{numpy_learner / 1e6:.1f} M env-steps/s, "
+        f"{numpy_learner / speed['q_learning']:.2f} of it.",
         f"Compile time with an empty cache, first TD(0) and first SARSA run of a fresh "
         f"process: {cold:.1f} s.",
         f"Q-learning with the adversarial mu, {heavy_runs} runs x {heavy_episodes:,} episodes "
