@@ -3,13 +3,14 @@ Watkins's Q(lambda), n-step SARSA and Double Q-learning.
 
 The agent acts epsilon-greedily on its own Q, or, when a fixed behaviour policy mu is
 given, follows mu and explores with probability epsilon (the post's Q-learning set-up).
-Actions range over each state's own actions (``Outcomes.n_actions``). The loops take
-the bundles of ``tdlib.algorithms`` (``Hyper``), ``tdlib.worlds`` (``Outcomes``) and
-this module (``Task``, ``RunState``), scalars and a generator; ``tdlib.experiments``
-compiles ``control_episodes`` with numba for bulk runs, and walk-throughs call
-``control_episode`` uncompiled with a log that records every update;
-``tdlib.algorithms.loops_with_rule`` runs these same loops with a learner's function in
-place of a rule.
+Actions range over each state's own actions (``Outcomes.n_actions``). The loops (marked
+``loop``) take the bundles of ``tdlib.algorithms`` (``Hyper``), ``tdlib.worlds``
+(``Outcomes``) and this module (``Task``, ``RunState``), scalars and a generator, and
+dispatch once, on ``ALGORITHM``. Each algorithm runs in its own copy of them
+(``tdlib.algorithms.loops_for``, with ``constants``): ``tdlib.experiments`` compiles the
+copy's ``control_episodes`` with numba for bulk runs, and walk-throughs call the copy's
+``control_episode`` uncompiled with a log that records every update; a learner's function
+can stand in for the algorithm's rule in a copy.
 
 When the next action is chosen is the table's ``chooses_next`` (Sutton & Barto 2018,
 chapter 6): SARSA, n-step SARSA and the lambda methods choose a' before the update (they

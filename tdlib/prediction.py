@@ -4,13 +4,15 @@ n-step TD, true online TD(lambda), and batch TD(0) and batch Monte Carlo.
 A prediction episode is sampled first and learned from second: the policy does not
 depend on U, so this gives exactly the numbers of an interleaved loop, and the same
 learning loop replays a given trajectory (the post's worked episode) or a sampled one.
-The loops take the bundles of ``tdlib.algorithms`` (``Hyper``), ``tdlib.worlds``
-(``Outcomes``) and this module (``Task``, ``RunState``, ``Trajectory``), scalars and a
-generator; ``tdlib.experiments`` compiles ``prediction_episodes`` with numba for bulk
-runs, and the walk-throughs call the same functions uncompiled, with a log that records
-every update. ``tdlib.algorithms.loops_with_rule`` runs these same loops with a
-learner's function in place of a rule. The other functions are learner-facing wrappers that validate
-their input and build ``Update`` records.
+The loops (marked ``loop``) take the bundles of ``tdlib.algorithms`` (``Hyper``),
+``tdlib.worlds`` (``Outcomes``) and this module (``Task``, ``RunState``, ``Trajectory``),
+scalars and a generator, and dispatch once, on ``ALGORITHM``. Each algorithm runs in its
+own copy of them (``tdlib.algorithms.loops_for``), where ``ALGORITHM`` is its name:
+``tdlib.experiments`` compiles the copy's ``prediction_episodes`` with numba for bulk
+runs, and the walk-throughs call the same copy uncompiled, with a log that records every
+update; a learner's function can stand in for the algorithm's rule in a copy. The other
+functions are learner-facing wrappers that validate their input and build ``Update``
+records.
 """
 
 from __future__ import annotations
@@ -567,11 +569,12 @@ def sample_episode(
     )
 
 
-def episode_buffers(n_states: int, max_steps: int, rng=None) -> RunState:
-    """A ``RunState`` with only the episode buffers sized (for walk-throughs)."""
+def episode_buffers(n_states: int, max_steps: int) -> RunState:
+    """A ``RunState`` with only the episode buffers sized (``run`` gives each run the rest
+    with ``_replace``)."""
     none = np.zeros(0)
     return RunState(
-        rng,
+        None,
         np.zeros(n_states),
         np.zeros(n_states),
         none,
