@@ -13,9 +13,9 @@ lab: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest
 
-# The unit tests only: no notebook is executed, no browser started.
+# The unit tests only: no notebook executed, no browser started, no book figure rerun.
 test-fast: $(STAMP)
-	$(BIN)/python -m pytest tests --ignore=tests/browser \
+	$(BIN)/python -m pytest tests --ignore=tests/browser --ignore=tests/test_figures.py \
 		--ignore=tests/test_site.py --ignore=tests/test_notebook_widgets.py
 
 html: $(STAMP)
