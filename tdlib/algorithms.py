@@ -433,7 +433,7 @@ def loops_for(
     suffix = entry.name if rule is None else f"{entry.name}__{rule.__name__}_{id(rule):x}"
     suffix += f"_{variant}" if variant else ""
     if rule is not None:
-        namespace[entry.rule.__name__] = numba.njit(check_rule(entry, rule)) if jit_rule else rule
+        namespace[entry.rule.__name__] = numba.njit(rule) if jit_rule else rule
     for name, function in vars(module).items():
         if inspect.isfunction(function) and hasattr(function, "inline"):
             copy = FunctionType(

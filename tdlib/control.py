@@ -27,7 +27,16 @@ from typing import NamedTuple
 
 import numpy as np
 
-from tdlib.algorithms import BEFORE, CONTROL, Algorithm, Hyper, check_hyper, loop, loops_for
+from tdlib.algorithms import (
+    BEFORE,
+    CONTROL,
+    Algorithm,
+    Hyper,
+    check_hyper,
+    check_rule,
+    loop,
+    loops_for,
+)
 from tdlib.policies import epsilon_greedy_action, epsilon_soft_action
 from tdlib.rules import (
     LOG_FIELDS,
@@ -490,6 +499,7 @@ def record_episode(
         behaviour=behaviour,
         max_steps=max_steps,
     )
+    rule = None if rule is None else check_rule(entry, rule)
     episode_with = loops_for(sys.modules[__name__], entry, rule)["control_episode"]
     Q = np.array(Q, dtype=float)
     if Q.shape != (env.n_states, env.n_actions):

@@ -12,6 +12,7 @@ Results are arrays with a leading runs axis. ``episodes_to_policy``, ``rms_error
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import re
@@ -125,6 +126,7 @@ _KERNEL_MODULES = (
 )
 
 
+@functools.cache
 def _cache_dir() -> str:
     """A numba cache folder keyed by the source of the modules the kernels compile
     (numba's own cache checks only the timestamp of the file holding the compiled

@@ -25,7 +25,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from tdlib.algorithms import PREDICTION, Hyper, check_hyper, loop, loops_for
+from tdlib.algorithms import PREDICTION, Hyper, check_hyper, check_rule, loop, loops_for
 from tdlib.dp import policy_probabilities
 from tdlib.policies import sample_action
 from tdlib.rules import (
@@ -634,6 +634,7 @@ def learn_episode(
         trace=trace,
         epsilon=epsilon,
     )
+    rule = None if rule is None else check_rule(entry, rule)
     learn_with = loops_for(sys.modules[__name__], entry, rule)["learn"]
     U = np.array(U, dtype=float)
     T = len(episode)

@@ -120,6 +120,20 @@ def test_a_rule_of_the_wrong_shape_is_refused(env):
         run("td0", env, rule=two_arguments, **prediction_kw(env))
     with pytest.raises(ValueError, match="rule must be a Python function"):
         run("td0", env, rule="td0_update", **prediction_kw(env))
+    # The walk-throughs check it the same way.
+    episode = episode_from_cells(env, POST_EPISODE)
+    with pytest.raises(ValueError, match="rule for 'td0' must take 7 parameters"):
+        learn_episode(np.zeros(12), episode, alpha=0.1, gamma=0.9, rule=two_arguments)
+    with pytest.raises(ValueError, match="rule for 'q_learning' must take 9 parameters"):
+        record_episode(
+            env,
+            np.zeros((12, 4)),
+            algorithm="q_learning",
+            alpha=0.5,
+            gamma=0.9,
+            rng=np.random.default_rng(0),
+            rule=two_arguments,
+        )
 
 
 def test_walk_throughs_and_widgets_take_a_learners_rule(env):
