@@ -494,6 +494,71 @@ def double_q_learning_update(
     return target, delta
 
 
+# The models of animal learning run trial by trial in plain numpy (a few thousand updates
+# of a few dozen weights): these two are array expressions, not compiled.
+def rescorla_wagner_update(
+    V: np.ndarray, present: np.ndarray, us: float, alpha: np.ndarray, lambda_max: float
+) -> tuple[float, float]:
+    """Rescorla-Wagner: every present CS moves towards what the US was, by its salience.
+
+    ``V_i <- V_i + alpha_i * (lambda * US - sum of V_j over the present CSs)`` for each
+    present CS i; absent ones keep their strength (Rescorla & Wagner 1972; Sutton & Barto
+    2018, section 14.2.1).
+
+    Args:
+        V: associative strengths, shape ``(n_cs,)``, updated in place.
+        present: 1 for each CS present on this trial, 0 for the others, shape ``(n_cs,)``.
+        us: the US on this trial (1 when it came, 0 when it did not).
+        alpha: the salience of each CS, shape ``(n_cs,)``, each in (0, 1].
+        lambda_max: the strength the US can support (lambda).
+
+    Returns:
+        ``(prediction, delta)``: the summed strength of the present CSs before the update
+        and the error ``lambda * US - prediction``.
+    """
+    prediction = float(V @ present)
+    delta = lambda_max * us - prediction
+    V += alpha * present * delta
+    return prediction, delta
+
+
+def linear_td_lambda_update(
+    w: np.ndarray,
+    z: np.ndarray,
+    x: np.ndarray,
+    x_next: np.ndarray,
+    reward: float,
+    alpha: float,
+    gamma: float,
+    lam: float,
+) -> tuple[float, float, float]:
+    """Linear TD(lambda) with accumulating traces: one time step of the TD model.
+
+    ``z <- gamma lambda z + x``, ``delta = r + gamma w.x' - w.x``, ``w <- w + alpha delta z``
+    (Sutton & Barto 2018, section 12.2 and the TD model of section 14.2.2; Sutton & Barto
+    1990). The trace is decayed and marked before the update, as everywhere in tdlib.
+
+    Args:
+        w: weights, shape ``(n_features,)``, updated in place.
+        z: eligibility traces, shape ``(n_features,)``, updated in place.
+        x: features of the current time step, shape ``(n_features,)``.
+        x_next: features of the next time step (all 0 after the end of a trial).
+        reward: the reward on reaching the next time step (the US).
+        alpha: step size; gamma: discount; lam: trace decay, each in [0, 1].
+
+    Returns:
+        ``(v, v_next, delta)``: the predictions ``w.x`` and ``w.x'`` before the update and
+        the TD error.
+    """
+    z *= gamma * lam
+    z += x
+    v = float(w @ x)
+    v_next = float(w @ x_next)
+    delta = reward + gamma * v_next - v
+    w += alpha * delta * z
+    return v, v_next, delta
+
+
 # Element loops rather than array expressions: the compiled kernels run without numba's
 # reference counting (no temporary arrays or views), which makes them several times faster.
 @register_jitable
