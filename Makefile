@@ -29,8 +29,8 @@ bench: $(STAMP)
 	$(BIN)/python -m tdlib.bench
 
 lint: $(STAMP)
-	$(BIN)/ruff check tdlib tests conftest.py
-	$(BIN)/ruff format --check tdlib tests conftest.py
+	$(BIN)/ruff check tdlib tests tools conftest.py
+	$(BIN)/ruff format --check tdlib tests tools conftest.py
 
 $(STAMP): environment.txt pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)

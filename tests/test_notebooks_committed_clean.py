@@ -21,6 +21,8 @@ def problems(nb) -> list[str]:
         found.append(f"nbformat {nb.nbformat}, expected 4")
     if nb.metadata.get("kernelspec", {}).get("name") != "python3":
         found.append("kernelspec name is not python3")
+    if "widgets" in nb.metadata:
+        found.append("saved widget state in the metadata (python tools/notebook.py clean)")
     for i, cell in enumerate(nb.cells):
         if cell.cell_type != "code":
             continue

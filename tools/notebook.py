@@ -1,0 +1,119 @@
+"""Author the course's notebooks as plain text and commit them clean.
+
+    python tools/notebook.py to-py notebooks/05_td_vs_mc.ipynb > /tmp/05.py
+    python tools/notebook.py from-py /tmp/05.py notebooks/05_td_vs_mc.ipynb
+    python tools/notebook.py checks notebooks/05_td_vs_mc.ipynb    # run it, keep check outputs
+    python tools/notebook.py clean notebooks/*.ipynb notebooks/solutions/*.ipynb
+
+The text form is the "percent" format: a line ``# %%`` starts a code cell and
+``# %% [markdown]`` a markdown cell whose lines are commented with ``# ``. ``from-py``
+keeps the stored outputs of check cells (``# NBVAL_CHECK_OUTPUT``) whose source did not
+change; ``checks`` executes the notebook in its folder and stores the outputs of its check
+cells only. ``clean`` removes every other output, execution counts and saved widget state.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import nbformat
+
+CHECK_MARK = "# NBVAL_CHECK_OUTPUT"
+KERNELSPEC = {"display_name": "Python 3 (ipykernel)", "language": "python", "name": "python3"}
+
+
+def is_check(cell) -> bool:
+    return cell.cell_type == "code" and cell.source.lstrip().startswith(CHECK_MARK)
+
+
+def to_py(nb) -> str:
+    parts = []
+    for cell in nb.cells:
+        if cell.cell_type == "markdown":
+            body = "\n".join(f"# {line}" if line else "#" for line in cell.source.splitlines())
+            parts.append(f"# %% [markdown]\n{body}")
+        else:
+            parts.append(f"# %%\n{cell.source}")
+    return "\n\n".join(parts) + "\n"
+
+
+def from_py(text: str, old=None):
+    nb = nbformat.v4.new_notebook(metadata={"kernelspec": KERNELSPEC})
+    old_cells = old.cells if old else []
+    kept = {c.source: c.outputs for c in old_cells if is_check(c)}
+    ids = {}  # a cell whose text is unchanged keeps its id, so diffs stay small
+    for c in old_cells:
+        ids.setdefault(c.source, c.id)
+    for chunk in text.split("# %%")[1:]:
+        header, _, body = chunk.partition("\n")
+        body = body.strip("\n")
+        if header.strip() == "[markdown]":
+            lines = [
+                line[2:] if line.startswith("# ") else line.lstrip("#")
+                for line in body.splitlines()
+            ]
+            nb.cells.append(nbformat.v4.new_markdown_cell("\n".join(lines)))
+            nb.cells[-1].id = ids.get(nb.cells[-1].source, nb.cells[-1].id)
+        else:
+            cell = nbformat.v4.new_code_cell(body)
+            cell.id = ids.get(body, cell.id)
+            cell.outputs = kept.get(body, []) if is_check(cell) else []
+            nb.cells.append(cell)
+    return nb
+
+
+def clean(nb):
+    nb.metadata.pop("widgets", None)
+    nb.metadata["kernelspec"] = KERNELSPEC
+    for cell in nb.cells:
+        if cell.cell_type == "code":
+            cell.execution_count = None
+            if not is_check(cell):
+                cell.outputs = []
+            for output in cell.outputs:
+                if output.output_type == "execute_result":
+                    output.execution_count = None
+        cell.metadata.pop("execution", None)
+    return nb
+
+
+def fill_checks(path: Path):
+    from nbclient import NotebookClient
+
+    nb = nbformat.read(path, as_version=4)
+    ran = nbformat.from_dict(nb)
+    NotebookClient(
+        ran, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(path.parent)}}
+    ).execute()
+    for cell, done in zip(nb.cells, ran.cells, strict=True):
+        if is_check(cell):
+            cell.outputs = done.outputs
+    return clean(nb)
+
+
+def write(nb, path: Path) -> None:
+    nbformat.validate(nb)
+    nbformat.write(nb, path)
+
+
+def main(argv: list[str]) -> None:
+    command, *args = argv
+    if command == "to-py":
+        sys.stdout.write(to_py(nbformat.read(args[0], as_version=4)))
+    elif command == "from-py":
+        source, target = Path(args[0]), Path(args[1])
+        old = nbformat.read(target, as_version=4) if target.exists() else None
+        write(clean(from_py(source.read_text(), old)), target)
+    elif command == "checks":
+        for path in map(Path, args):
+            write(fill_checks(path), path)
+    elif command == "clean":
+        for path in map(Path, args):
+            write(clean(nbformat.read(path, as_version=4)), path)
+    else:
+        raise SystemExit(__doc__)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
