@@ -152,11 +152,11 @@ def browser(chromium, tmp_path_factory):
 
 @pytest.fixture
 def notebook_page(lab, browser):
-    """Open a notebook in JupyterLab and (unless ``run=False``) run all cells, wait until
-    done.
+    """Open a notebook in JupyterLab and (unless ``run=False``) run all cells, or with
+    ``through=i`` cells 0 to i, and wait until done.
 
-    Yields a function ``open_and_run(name, run=True) -> (panel, errors)``: the notebook's
-    panel (a playwright Locator) and the browser console errors so far.
+    Yields a function ``open_and_run(name, run=True, through=None) -> (panel, errors)``:
+    the notebook's panel (a playwright Locator) and the browser console errors so far.
 
     Kernels are shut down afterwards.
     """
@@ -169,16 +169,21 @@ def notebook_page(lab, browser):
     )
     page.on("pageerror", lambda error: errors.append(str(error)))
 
-    def open_and_run(name: str, run: bool = True):
+    def open_and_run(name: str, run: bool = True, through: int | None = None):
         page.goto(f"{base}/lab/tree/{name}?token={token}&reset")
         page.wait_for_selector(f"{ACTIVE} .jp-Cell", timeout=60_000, state="attached")
         wait_idle(page)
         dismiss_news(page)
         if not run:
             return page.locator(ACTIVE), errors
+        cells = page.locator(f"{ACTIVE} .jp-Cell")
+        if through is not None:  # select the next cell: the menu runs everything above it
+            cells.nth(through + 1).locator(".jp-InputPrompt").first.click()
         page.click("li.lm-MenuBar-item:has-text('Run')")
-        page.click("li.lm-Menu-item:has-text('Run All Cells')")
-        page.wait_for_function(ALL_CELLS_RUN, timeout=240_000)
+        item = "Run All Cells" if through is None else "Run All Above Selected Cell"
+        page.click(f"li.lm-Menu-item:has-text('{item}')")
+        last = cells.count() - 1 if through is None else through
+        page.wait_for_function(CELLS_RUN, arg=last, timeout=240_000)
         wait_idle(page)
         return page.locator(ACTIVE), errors
 
@@ -200,8 +205,11 @@ def notebook_page(lab, browser):
 
 # The notebook in front (JupyterLab hides the other tabs with lm-mod-hidden).
 ACTIVE = ".jp-NotebookPanel:not(.lm-mod-hidden)"
-# Every code cell has run: no "[*]" (running) and no "[ ]" (not yet run) prompt left.
-ALL_CELLS_RUN = f"""() => [...document.querySelectorAll('{ACTIVE} .jp-CodeCell .jp-InputPrompt')]
+# Every code cell up to cell ``last`` has run: no "[*]" (running) and no "[ ]" (not yet
+# run) prompt left among them.
+CELLS_RUN = f"""(last) => [...document.querySelectorAll('{ACTIVE} .jp-Cell')].slice(0, last + 1)
+    .filter(c => c.classList.contains('jp-CodeCell'))
+    .map(c => c.querySelector('.jp-InputPrompt'))
     .every(p => !p.innerText.includes('*') && p.innerText.trim() !== '[ ]:')"""
 KERNEL_IDLE = """() => {
     const bar = document.querySelector('#jp-main-statusbar');

@@ -1,7 +1,8 @@
 """The course as learners use it, in JupyterLab in Chromium: the notebooks with widgets
-to click run top to bottom and their widgets clicked; every notebook opened and the link
-under its exercises followed to its solutions. (nbval runs every notebook already; the
-browser runs again only those whose widgets it clicks.)"""
+to click run and their widgets clicked; every notebook opened and the link under its
+exercises followed to its solutions. (nbval runs every notebook top to bottom already; the
+browser runs again only those whose widgets it clicks, and only as far as the widget's
+cell where long experiments follow it.)"""
 
 from __future__ import annotations
 
@@ -9,11 +10,11 @@ import statistics
 import time
 from pathlib import Path
 
+import nbformat
 import pytest
 
-NOTEBOOKS = sorted(
-    p.name for p in (Path(__file__).resolve().parents[2] / "notebooks").glob("*.ipynb")
-)
+FOLDER = Path(__file__).resolve().parents[2] / "notebooks"
+NOTEBOOKS = sorted(p.name for p in FOLDER.glob("*.ipynb"))
 REDRAW_TIMES: list[float] = []
 
 
@@ -86,12 +87,25 @@ INTERACTIONS = {
     "06_sarsa.ipynb": interact_control,
     "08_q_learning.ipynb": interact_control,
 }
+# Notebooks run only through the cell that shows their widget: the experiments after it
+# take a minute and nbval runs them already.
+RUN_THROUGH = {
+    "06_sarsa.ipynb": "ControlStepThrough(",
+    "08_q_learning.ipynb": "ControlStepThrough(",
+}
+
+
+def cell_index(name: str, text: str) -> int:
+    """The index of the first cell of notebook ``name`` whose source contains ``text``."""
+    cells = nbformat.read(FOLDER / name, as_version=4).cells
+    return next(i for i, cell in enumerate(cells) if text in cell.source)
 
 
 @pytest.mark.parametrize("name", NOTEBOOKS)
 def test_notebook_in_the_browser(notebook_page, artifacts, name):
     clicked = name in INTERACTIONS
-    panel, errors = notebook_page(name, run=clicked)
+    through = cell_index(name, RUN_THROUGH[name]) if name in RUN_THROUGH else None
+    panel, errors = notebook_page(name, run=clicked, through=through)
     if clicked:
         stderr = panel.locator(
             ".jp-OutputArea-output[data-mime-type='application/vnd.jupyter.stderr']"
