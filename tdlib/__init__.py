@@ -3,7 +3,8 @@
 Rooms, each importing only from those before it in this list (and ``validation``):
 ``worlds`` (grid worlds), ``dp`` (exact references), ``policies`` (acting), ``rules``
 (one function per update rule), ``prediction`` and ``control`` (episode loops),
-``experiments`` (fast seeded multi-run engine), ``plotting`` (matplotlib) and
+``experiments`` (fast seeded multi-run engine), ``conditioning`` (Rescorla-Wagner and
+the TD model of classical conditioning, on ``rules``), ``plotting`` (matplotlib) and
 ``widgets`` (ipywidgets). ``bench`` and ``site`` are the ``make bench`` and ``make html``
 tools.
 """

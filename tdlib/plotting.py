@@ -334,3 +334,32 @@ def plot_q(
     QView(env, ax, decimals=decimals).update(Q)
     ax.set_title(title if title is not None else f"Q in the {env.name} world")
     return ax
+
+
+def plot_trial_predictions(ax: Axes, run, trials: Iterable[int], *, cs_names=None) -> None:
+    """The TD model's prediction through the time steps of some trials, one line per
+    trial, over the CSs' spans (shaded) and the US's time (dashed line).
+
+    Args:
+        ax: the Axes to draw on.
+        run: a ``tdlib.conditioning.TDModelRun``.
+        trials: which trials to draw (0 is the first).
+        cs_names: a label per CS (default "CS 1", "CS 2", ...).
+    """
+    design = run.design
+    names = cs_names or [f"CS {i + 1}" for i in range(design.n_cs)]
+    for i, (onset, duration) in enumerate(zip(design.onsets, design.durations, strict=True)):
+        ax.axvspan(onset - 0.5, onset + duration - 0.5, color=f"C{i}", alpha=0.12, label=names[i])
+    ax.axvline(design.us_time, color="k", ls="--", lw=1, label="US")
+    shades = plt.get_cmap("viridis")
+    trials = list(trials)
+    for j, trial in enumerate(trials):
+        ax.plot(
+            run.predictions[trial],
+            "o-",
+            ms=3,
+            color=shades(j / max(len(trials) - 1, 1)),
+            label=f"trial {trial + 1}",
+        )
+    ax.set(xlabel="time step in the trial", ylabel="prediction w . x(t)")
+    ax.legend(fontsize=8, ncol=2)

@@ -97,6 +97,14 @@ PROBES = {
         """
         for name in ("06_sarsa.ipynb", "08_q_learning.ipynb")
     },
+    "12_classical_conditioning.ipynb": """
+        plot = first(LivePlot)
+        for name, value in (("isi", 3), ("trace_interval", 5), ("gamma", 0.8)):
+            before = plot.image.value
+            plot.controls[name].value = value
+            print("redrawn:", plot.image.value != before, name, plot.values[name])
+        print("title:", plot.figure.axes[0].get_title())
+        """,
 }
 
 

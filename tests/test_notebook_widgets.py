@@ -55,3 +55,12 @@ def test_control_step_throughs_change_q(probe, name, expected):
     text = probe(name)
     assert "Q changed: True image changed: True" in text
     assert expected in text
+
+
+def test_12_conditioning_sliders(probe):
+    text = probe("12_classical_conditioning.ipynb")
+    for name, value in (("isi", 3), ("trace_interval", 5), ("gamma", 0.8)):
+        assert f"redrawn: True {name} {value}" in text
+    # a trace interval the ISI cannot hold is drawn at the longest it can be (2), and the
+    # title says so; 0.518 = gamma^(ISI - 1) * lambda^2 = 0.64 * 0.81
+    assert "title: ISI 3, trace interval 2, gamma 0.8: onset strength 0.518" in text

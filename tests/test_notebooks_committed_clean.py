@@ -31,6 +31,8 @@ def problems(nb) -> list[str]:
             found.append(
                 f"cell {i} is a check cell without stored outputs (nbval would compare nothing)"
             )
+        if is_check and cell.execution_count is None:
+            found.append(f"cell {i} is a check cell without an execution count (nbval refuses it)")
         if not is_check and cell.outputs:
             found.append(f"cell {i} has outputs")
         if not is_check and cell.execution_count is not None:
@@ -63,4 +65,5 @@ def test_the_check_catches_stray_outputs():
         "cell 0 has outputs",
         "cell 0 has an execution count",
         "cell 1 is a check cell without stored outputs (nbval would compare nothing)",
+        "cell 1 is a check cell without an execution count (nbval refuses it)",
     ]

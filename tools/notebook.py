@@ -9,7 +9,8 @@ The text form is the "percent" format: a line ``# %%`` starts a code cell and
 ``# %% [markdown]`` a markdown cell whose lines are commented with ``# ``. ``from-py``
 keeps the stored outputs of check cells (``# NBVAL_CHECK_OUTPUT``) whose source did not
 change; ``checks`` executes the notebook in its folder and stores the outputs of its check
-cells only. ``clean`` removes every other output, execution counts and saved widget state.
+cells only. ``clean`` removes every other output and execution count (a check cell keeps
+one: nbval needs it) and saved widget state.
 """
 
 from __future__ import annotations
@@ -66,14 +67,18 @@ def from_py(text: str, old=None):
 def clean(nb):
     nb.metadata.pop("widgets", None)
     nb.metadata["kernelspec"] = KERNELSPEC
+    code_cells = [cell for cell in nb.cells if cell.cell_type == "code"]
+    for number, cell in enumerate(code_cells, start=1):
+        if is_check(cell):  # nbval refuses a reference cell with outputs but no count
+            cell.execution_count = cell.execution_count or number
+        else:
+            cell.execution_count = None
+            cell.outputs = []
     for cell in nb.cells:
         if cell.cell_type == "code":
-            cell.execution_count = None
-            if not is_check(cell):
-                cell.outputs = []
             for output in cell.outputs:
                 if output.output_type == "execute_result":
-                    output.execution_count = None
+                    output.execution_count = cell.execution_count
         cell.metadata.pop("execution", None)
     return nb
 
@@ -88,7 +93,7 @@ def fill_checks(path: Path):
     ).execute()
     for cell, done in zip(nb.cells, ran.cells, strict=True):
         if is_check(cell):
-            cell.outputs = done.outputs
+            cell.outputs, cell.execution_count = done.outputs, done.execution_count
     return clean(nb)
 
 
