@@ -10,7 +10,7 @@ import pytest
 from nbconvert import HTMLExporter
 
 from tdlib import site as site_module
-from tdlib.site import build_site
+from tdlib.site import build_page, build_site
 
 FOLDER = Path(__file__).parent.parent / "notebooks"
 NOTEBOOKS = sorted(FOLDER.glob("*.ipynb"))
@@ -50,7 +50,7 @@ def test_each_page_shows_its_check_numbers_and_links_to_pages(site, path, name):
     for output in check_outputs(path):
         for line in output.strip().splitlines():
             assert line.strip() in text, f"{path.stem}: {line!r} not on the page"
-    if re.search(r"plt\.|plot_\w+\(", path.read_text()):
+    if draws_figures(path):
         assert "data:image/png;base64" in page  # the figures are in the page
     if "from tdlib.widgets import" in path.read_text():
         assert "application/vnd.jupyter.widget-state+json" in page
@@ -82,3 +82,23 @@ def test_a_students_edition_has_no_links_to_the_solutions():
         students = site_module.without_solution_links(body)
         assert 'href="solutions/' not in students and "Worked solutions" not in students
         assert '<h2 id="Exercises">' in students and students.count("<p>") == body.count("<p>") - 1
+
+
+def draws_figures(path: Path) -> bool:
+    return bool(re.search(r"plt\.|plot_\w+\(", path.read_text()))
+
+
+@pytest.mark.parametrize(("path", "name"), PAGES, ids=[name for _, name in PAGES])
+def test_a_notebook_that_draws_chooses_the_inline_backend_first(path, name):
+    """Headless servers often set MPLBACKEND=Agg, under which a kernel shows no figure; the
+    notebook's first code cell picks the inline backend itself."""
+    nb = nbformat.read(path, as_version=4)
+    first = next(cell for cell in nb.cells if cell.cell_type == "code")
+    assert not draws_figures(path) or first.source.startswith("%matplotlib inline\n")
+
+
+def test_a_page_has_its_figures_when_the_environment_says_agg(tmp_path, monkeypatch):
+    monkeypatch.setenv("MPLBACKEND", "Agg")  # the kernel inherits it
+    build_page(FOLDER / "00_gridworld.ipynb", tmp_path)
+    page = (tmp_path / "00_gridworld.html").read_text()
+    assert page.count("data:image/png;base64") >= 3

@@ -40,12 +40,9 @@ def to_py(nb) -> str:
 
 
 def from_py(text: str, old=None):
-    nb = nbformat.v4.new_notebook(metadata={"kernelspec": KERNELSPEC})
+    nb = nbformat.v4.new_notebook(metadata=dict(old.metadata) if old else {})
     old_cells = old.cells if old else []
     kept = {c.source: c.outputs for c in old_cells if is_check(c)}
-    ids = {}  # a cell whose text is unchanged keeps its id, so diffs stay small
-    for c in old_cells:
-        ids.setdefault(c.source, c.id)
     for chunk in text.split("# %%")[1:]:
         header, _, body = chunk.partition("\n")
         body = body.strip("\n")
@@ -55,13 +52,30 @@ def from_py(text: str, old=None):
                 for line in body.splitlines()
             ]
             nb.cells.append(nbformat.v4.new_markdown_cell("\n".join(lines)))
-            nb.cells[-1].id = ids.get(nb.cells[-1].source, nb.cells[-1].id)
         else:
             cell = nbformat.v4.new_code_cell(body)
-            cell.id = ids.get(body, cell.id)
             cell.outputs = kept.get(body, []) if is_check(cell) else []
             nb.cells.append(cell)
+    keep_ids(nb.cells, old_cells)
     return nb
+
+
+def keep_ids(cells: list, old_cells: list) -> None:
+    """Give each cell the id of the old cell with the same text, else that of the old cell
+    at its place if no other cell took it, so that diffs stay small."""
+    by_source = {}
+    for c in old_cells:
+        by_source.setdefault(c.source, c.id)
+    taken = set()
+    for cell in cells:
+        if cell.source in by_source and by_source[cell.source] not in taken:
+            cell.id = by_source[cell.source]
+            taken.add(cell.id)
+    for place, cell in enumerate(cells):
+        if cell.source not in by_source and place < len(old_cells):
+            if old_cells[place].id not in taken:
+                cell.id = old_cells[place].id
+                taken.add(cell.id)
 
 
 def clean(nb):
