@@ -647,3 +647,55 @@ def learn_episode(
         for k, row in enumerate(log.rows)
     ]
     return U, updates
+
+
+def learn_batch(
+    U: np.ndarray,
+    episodes: Sequence[Episode],
+    *,
+    alpha: float,
+    gamma: float,
+    algorithm: str = "td0",
+    rule: Callable | None = None,
+) -> np.ndarray:
+    """Batch updating on a fixed set of episodes: sweep them again and again, each sweep
+    moving U by the sum of every transition's increment, until nothing moves (the very
+    ``batch_update`` that ``run(..., batch=True)`` runs after each new episode).
+
+    Batch TD(0) ends at the certainty-equivalence estimate (the values of the Markov
+    process the episodes suggest), batch Monte Carlo at each state's mean observed return
+    (Sutton & Barto 2018, section 6.3 and Example 6.4).
+
+    Args:
+        U: the start values, shape ``(n_states,)`` (not modified).
+        episodes: the episodes (``Episode``, for example from ``sample_episode``).
+        alpha: step size in (0, 1]; small enough that the summed increments do not
+            overshoot (below 1 / the visits of the most visited state).
+        gamma: discount factor in [0, 1].
+        algorithm: ``"td0"`` or ``"mc"``.
+        rule: a learner's function with the signature of the algorithm's rule.
+
+    Returns:
+        The converged values, shape ``(n_states,)``.
+
+    Raises:
+        ValueError: for another algorithm, or when the sweeps do not converge.
+    """
+    entry, hyper = check_hyper(algorithm, family=PREDICTION, alpha=alpha, gamma=gamma, batch=True)
+    rule = None if rule is None else check_rule(entry, rule)
+    loops = loops_for(sys.modules[__name__], entry, rule)
+    U = np.array(U, dtype=float)
+    batch = empty_batch(U.shape[0], sum(len(episode) for episode in episodes))
+    for episode in episodes:
+        actions = np.full(len(episode), -1, dtype=np.int64)
+        trajectory = Trajectory(
+            episode.states, actions, episode.rewards, len(episode), episode.terminated
+        )
+        loops["keep_for_batch"](batch, trajectory, hyper.gamma)
+    with np.errstate(over="ignore", invalid="ignore"):  # divergence is reported below
+        converged = loops["batch_update"](U, batch, hyper)
+    if not converged:
+        raise ValueError(
+            f"batch {algorithm} did not converge with alpha={alpha}; use a smaller alpha"
+        )
+    return U

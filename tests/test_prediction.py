@@ -2,7 +2,13 @@ import numpy as np
 import pytest
 
 from tdlib.policies import optimal_policy
-from tdlib.prediction import episode_from_cells, learn_episode, sample_episode
+from tdlib.prediction import (
+    Episode,
+    episode_from_cells,
+    learn_batch,
+    learn_episode,
+    sample_episode,
+)
 from tdlib.worlds import cleaning_robot
 
 POST_EPISODE = [(1, 1), (1, 2), (1, 3), (1, 2), (1, 3), (2, 3), (3, 3), (4, 3)]
@@ -136,3 +142,29 @@ def test_bad_arguments_raise(env, kwargs, message):
     params = {"alpha": 0.1, "gamma": 0.9, **kwargs}
     with pytest.raises(ValueError, match=message):
         learn_episode(np.zeros(12), episode_from_cells(env, POST_EPISODE), **params)
+
+
+def you_are_the_predictor():
+    """Sutton & Barto 2018, Example 6.4: A,0,B,0; six times B,1; once B,0 (A = 0, B = 1,
+    the terminal 2)."""
+    a_then_b = Episode(np.array([0, 1, 2]), np.array([0.0, 0.0]), None, True)
+    b = [Episode(np.array([1, 2]), np.array([r]), None, True) for r in [1.0] * 6 + [0.0]]
+    return [a_then_b, *b]
+
+
+def test_learn_batch_gives_example_6_4s_two_answers():
+    episodes = you_are_the_predictor()
+    mc = learn_batch(np.zeros(3), episodes, alpha=0.01, gamma=1.0, algorithm="mc")
+    td = learn_batch(np.zeros(3), episodes, alpha=0.01, gamma=1.0, algorithm="td0")
+    assert mc[:2] == pytest.approx([0.0, 0.75], abs=1e-8)  # the mean return after each
+    assert td[:2] == pytest.approx([0.75, 0.75], abs=1e-8)  # the Markov model's values
+    assert mc[2] == td[2] == 0.0
+
+
+def test_learn_batch_refuses_what_it_cannot_do():
+    with pytest.raises(ValueError, match="batch is used only by 'td0', 'mc'"):
+        learn_batch(
+            np.zeros(3), you_are_the_predictor(), alpha=0.01, gamma=1.0, algorithm="n_step_td"
+        )
+    with pytest.raises(ValueError, match="did not converge with alpha=1"):
+        learn_batch(np.zeros(3), you_are_the_predictor(), alpha=1.0, gamma=1.0)
