@@ -62,14 +62,24 @@ def interact_01(panel) -> None:
         REDRAW_TIMES.append(click_and_wait_for_redraw(panel, box, reset))
 
 
-def interact_03(panel) -> None:
-    box = panel.locator(".jupyter-widgets.widget-vbox:has(label:text-is('lam'))").first
+def nudge_and_wait_for_redraw(panel, label: str) -> None:
+    """Move the slider labelled ``label`` one step and wait until its picture changes."""
+    box = panel.locator(f".jupyter-widgets.widget-vbox:has(label:text-is('{label}'))").first
     before = image_src(box)
-    nudge(box, "lam", "ArrowRight")
+    nudge(box, label, "ArrowRight")
     handle = box.locator("img").first.element_handle()
     panel.page.wait_for_function(
         "([img, old]) => img.getAttribute('src') !== old", arg=[handle, before], timeout=10_000
     )
+
+
+def interact_03(panel) -> None:
+    nudge_and_wait_for_redraw(panel, "lam")
+
+
+def interact_12(panel) -> None:
+    for label in ("ISI", "trace interval", "gamma"):
+        nudge_and_wait_for_redraw(panel, label)
 
 
 def interact_control(panel) -> None:
@@ -86,6 +96,7 @@ INTERACTIONS = {
     "03_eligibility_traces.ipynb": interact_03,
     "06_sarsa.ipynb": interact_control,
     "08_q_learning.ipynb": interact_control,
+    "12_classical_conditioning.ipynb": interact_12,
 }
 # Notebooks run only through the cell that shows their widget: the experiments after it
 # take a minute and nbval runs them already.
