@@ -153,6 +153,15 @@ TABLE: tuple[Algorithm, ...] = (
         step=False,
         reference="Sutton & Barto 2018, section 12.5",
     ),
+    _prediction(
+        "offline_lambda_return",
+        "offline lambda-return",
+        rules.lambda_return_update,
+        ("lam",),
+        term="G^lambda",
+        step=False,
+        reference="Sutton & Barto 2018, section 12.1",
+    ),
     _control(
         "sarsa",
         "SARSA",

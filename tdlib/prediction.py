@@ -1,5 +1,6 @@
 """Episode loops that estimate U for a fixed policy: TD(0), TD(lambda), Monte Carlo,
-n-step TD, true online TD(lambda), and batch TD(0) and batch Monte Carlo.
+n-step TD, true online TD(lambda), the offline lambda-return, and batch TD(0) and batch
+Monte Carlo.
 
 A prediction episode is sampled first and learned from second: the policy does not
 depend on U, so this gives exactly the numbers of an interleaved loop, and the same
@@ -32,6 +33,7 @@ from tdlib.rules import (
     LOG_FIELDS,
     Log,
     Update,
+    lambda_return_update,
     logged_update,
     mc_update,
     n_step_td_update,
@@ -328,6 +330,36 @@ def learn_true_online_td_lambda(
 
 
 @loop(inline="always")
+def learn_offline_lambda_return(
+    U: np.ndarray, frozen: np.ndarray, episode: Trajectory, hyper: Hyper, log: Log
+) -> None:
+    """The offline lambda-return algorithm at the end of one episode: every state visited
+    moves towards its lambda-return, computed from the values as they were before the
+    episode (``frozen``), latest state first as Monte Carlo's (Sutton & Barto 2018,
+    section 12.1). With lambda = 1 it is ``learn_mc`` exactly.
+
+    Args:
+        U: shape ``(n_states,)``, in place.
+        frozen: shape ``(n_states,)``, overwritten with U before the episode.
+        episode, hyper, log: as ``learn_td0``; log row ``k`` records the update of
+            ``t = T - 1 - k``.
+    """
+    for s in range(U.shape[0]):
+        frozen[s] = U[s]
+    T = episode.length
+    ret = 0.0 if episode.terminated else frozen[episode.states[T]]
+    for k in range(T):
+        t = T - 1 - k
+        s = episode.states[t]
+        next_value = ret if k == 0 else frozen[episode.states[t + 1]]
+        old = U[s]
+        ret, delta = lambda_return_update(
+            U, s, episode.rewards[t], next_value, ret, hyper.alpha, hyper.gamma, hyper.lam
+        )
+        log_prediction(log, k, episode, t, t + 1, old, ret, delta, U[s])
+
+
+@loop(inline="always")
 def learn_mc(U: np.ndarray, episode: Trajectory, hyper: Hyper, log: Log) -> None:
     """Constant-alpha every-visit Monte Carlo at the end of one episode.
 
@@ -393,6 +425,8 @@ def learn(U: np.ndarray, trace: np.ndarray, episode: Trajectory, hyper: Hyper, l
         learn_n_step_td(U, episode, hyper, log)
     elif ALGORITHM == "true_online_td_lambda":
         learn_true_online_td_lambda(U, trace, episode, hyper, log)
+    elif ALGORITHM == "offline_lambda_return":
+        learn_offline_lambda_return(U, trace, episode, hyper, log)
     else:
         raise ValueError("no prediction loop for this algorithm")
 

@@ -370,6 +370,43 @@ def n_step_td_update(
 
 
 @register_jitable
+def lambda_return_update(
+    U: np.ndarray,
+    state: int,
+    reward: float,
+    next_value: float,
+    next_return: float,
+    alpha: float,
+    gamma: float,
+    lam: float,
+) -> tuple[float, float]:
+    """The offline lambda-return at one state, from its recursion, latest state first.
+
+    ``G_t = r_{t+1} + gamma ((1 - lambda) V(s_{t+1}) + lambda G_{t+1})``, then
+    ``U(s_t) <- U(s_t) + alpha (G_t - U(s_t))``. Unrolled, ``G_t`` weights the n-step
+    return by ``(1 - lambda) lambda^(n-1)`` and the full return by what is left (Sutton &
+    Barto 2018, section 12.1, eq. 12.3; the offline algorithm of Figure 12.3). lambda = 0
+    gives TD(0)'s target, lambda = 1 the Monte Carlo return.
+
+    Args:
+        U: utilities, shape ``(n_states,)``, in place.
+        state: s_t.
+        reward: r_{t+1}.
+        next_value: V(s_{t+1}) as it was before the episode (0 if s_{t+1} is terminal).
+        next_return: G_{t+1}; for the episode's last transition, ``next_value`` itself
+            (a truncated episode's lambda-return ends on the bootstrapped value).
+        alpha, gamma, lam: step size, discount, lambda.
+
+    Returns:
+        ``(target, delta)``: ``G_t`` and ``G_t - U(s_t)`` before the update.
+    """
+    target = reward + gamma * ((1.0 - lam) * next_value + lam * next_return)
+    delta = target - U[state]
+    U[state] += alpha * delta
+    return target, delta
+
+
+@register_jitable
 def true_online_td_lambda_update(
     U: np.ndarray,
     trace: np.ndarray,

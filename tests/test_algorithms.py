@@ -40,7 +40,8 @@ def test_every_list_of_algorithms_is_the_table():
         assert getattr(rules, a.rule.__name__) is a.rule  # a rule of tdlib.rules
         assert a.takes <= set(OPTIONS)
         assert (a.chooses_next is None) == (a.family == PREDICTION)
-        assert a.traced == ("lam" in a.takes)
+        # traces decay by gamma * lambda; lambda without traces: the offline lambda-return
+        assert not a.traced or "lam" in a.takes
 
 
 def test_readme_lists_the_table():
@@ -152,6 +153,7 @@ PINS = {
     "mc": (4.002575020081291, 2.570107745644635, 0.3101222368799784),
     "n_step_td": (3.6382854956693422, 2.4225241775157698, 0.232306412991475),
     "true_online_td_lambda": (3.4688488344333095, 2.2624781696176717, 0.22309178258606424),
+    "offline_lambda_return": (3.421458478677136, 2.2229098290285014, 0.2118535509591613),
     "sarsa": (1.7302348067127644, 1.6794115396525775, -0.1921532532613865),
     "expected_sarsa": (0.615002525061976, 1.4510998888949778, -0.17430403611429313),
     "q_learning": (1.0900969250471604, 1.5844852159399094, -0.1465579586231784),

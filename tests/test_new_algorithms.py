@@ -11,6 +11,7 @@ from tdlib.policies import epsilon_greedy_action, optimal_policy, random_policy
 from tdlib.prediction import sample_episode
 from tdlib.rules import (
     double_q_learning_update,
+    lambda_return_update,
     n_step_return,
     n_step_sarsa_update,
     n_step_td_update,
@@ -73,6 +74,14 @@ def test_true_online_update_by_hand():
     np.testing.assert_allclose(U, [1.0 + 0.25 * 1.0 - 0.25, 2.0 + 0.25 * 0.25, 0.0])
 
 
+def test_lambda_return_update_by_hand():
+    U = np.array([1.0, 2.0, 0.0])
+    # r = 1, gamma = 0.5, lam = 0.5: G = 1 + 0.5 (0.5 * V(s') + 0.5 * G') with V(s') = 2,
+    # G' = 4: 1 + 0.5 * 3 = 2.5; delta = 2.5 - U(0) = 1.5; U(0) += 0.5 * 1.5
+    target, delta = lambda_return_update(U, 0, 1.0, 2.0, 4.0, 0.5, 0.5, 0.5)
+    assert (target, delta) == (2.5, 1.5) and U.tolist() == [1.75, 2.0, 0.0]
+
+
 def test_double_q_update_values_the_other_tables_choice():
     Q1, Q2 = np.zeros((2, 3)), np.zeros((2, 3))
     Q1[1] = [0.0, 5.0, 1.0]  # Q1 picks action 1 in s'
@@ -130,6 +139,57 @@ def reference_true_online(env, episodes, lam, alpha, gamma):
             w = w + alpha * (delta + v - v_old) * z - alpha * (v - v_old) * x
             v_old, x = v_next, x_next
     return w
+
+
+def n_step_return_from(states, rewards, values, t, n, gamma):
+    """G_t:t+n of an episode (``rewards[i]`` is R_i, ``rewards[0]`` unused), bootstrapping
+    on ``values`` when the episode goes on past t + n."""
+    T = len(states) - 1
+    G = sum(gamma ** (i - t - 1) * rewards[i] for i in range(t + 1, min(t + n, T) + 1))
+    return G + (gamma**n * values[states[t + n]] if t + n < T else 0.0)
+
+
+def reference_offline_lambda_return(env, episodes, lam, alpha, gamma):
+    """Sutton & Barto 2018, section 12.1: the lambda-return as the weighted average of
+    n-step returns (eq. 12.3, the episodic form), every one from the values before the
+    episode; then each visited state moves towards its own, latest visit first."""
+    V = np.zeros(env.n_states)
+    for episode in episodes:
+        S, R, T = list(episode.states), [None, *episode.rewards], len(episode)
+        before = V.copy()
+        G_lam = [
+            (1 - lam)
+            * sum(
+                lam ** (n - 1) * n_step_return_from(S, R, before, t, n, gamma)
+                for n in range(1, T - t)
+            )
+            + lam ** (T - t - 1) * n_step_return_from(S, R, before, t, T - t, gamma)
+            for t in range(T)
+        ]
+        for t in reversed(range(T)):
+            V[S[t]] += alpha * (G_lam[t] - V[S[t]])
+    return V
+
+
+@pytest.mark.parametrize("lam", [0.0, 0.5, 0.9])
+def test_offline_lambda_return_is_the_books_algorithm(lam):
+    env = random_walk(19, -1.0, 1.0)
+    pi = random_policy(env, (LEFT, RIGHT))
+    result = run(
+        "offline_lambda_return", env, lam=lam, episodes=20, seed=4, alpha=0.3, gamma=0.95, policy=pi
+    )
+    rng = run_generator(4)
+    episodes = [sample_episode(env, pi, rng) for _ in range(20)]
+    expected = reference_offline_lambda_return(env, episodes, lam, 0.3, 0.95)
+    np.testing.assert_allclose(result.values[0], expected, rtol=0, atol=1e-12)
+
+
+def test_offline_lambda_return_with_lambda_1_is_monte_carlo_bit_for_bit():
+    env = cleaning_robot()
+    kw = {"episodes": 30, "seed": 5, "alpha": 0.2, "gamma": 0.9, "exploring_starts": True}
+    kw["policy"] = optimal_policy(env)
+    lam_1 = run("offline_lambda_return", env, lam=1.0, **kw).values
+    np.testing.assert_array_equal(lam_1, run("mc", env, **kw).values)
 
 
 @pytest.mark.parametrize("n", [1, 2, 4, 16])
