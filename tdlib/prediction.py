@@ -330,33 +330,30 @@ def learn_true_online_td_lambda(
 
 
 @loop(inline="always")
-def learn_offline_lambda_return(
-    U: np.ndarray, frozen: np.ndarray, episode: Trajectory, hyper: Hyper, log: Log
-) -> None:
-    """The offline lambda-return algorithm at the end of one episode: every state visited
-    moves towards its lambda-return, computed from the values as they were before the
-    episode (``frozen``), latest state first as Monte Carlo's (Sutton & Barto 2018,
-    section 12.1). With lambda = 1 it is ``learn_mc`` exactly.
+def learn_offline_lambda_return(U: np.ndarray, episode: Trajectory, hyper: Hyper, log: Log) -> None:
+    """The offline lambda-return algorithm at the end of one episode: for t = 0 .. T - 1 in
+    order, U(s_t) moves towards its lambda-return, computed from U as it is then (the
+    updates of this sweep included), as in Sutton & Barto 2018, section 12.1 (Figure 12.3).
+    Each lambda-return is summed anew, so an episode costs O(T^2). With lambda = 0 this is
+    TD(0) exactly: each update then sees what online TD(0) would.
 
     Args:
-        U: shape ``(n_states,)``, in place.
-        frozen: shape ``(n_states,)``, overwritten with U before the episode.
-        episode, hyper, log: as ``learn_td0``; log row ``k`` records the update of
-            ``t = T - 1 - k``.
+        as ``learn_td0``.
     """
-    for s in range(U.shape[0]):
-        frozen[s] = U[s]
     T = episode.length
-    ret = 0.0 if episode.terminated else frozen[episode.states[T]]
-    for k in range(T):
-        t = T - 1 - k
+    for t in range(T):
         s = episode.states[t]
-        next_value = ret if k == 0 else frozen[episode.states[t + 1]]
         old = U[s]
-        ret, delta = lambda_return_update(
-            U, s, episode.rewards[t], next_value, ret, hyper.alpha, hyper.gamma, hyper.lam
+        target, delta = lambda_return_update(
+            U,
+            episode.states[t : T + 1],
+            episode.rewards[t:T],
+            not episode.terminated,
+            hyper.alpha,
+            hyper.gamma,
+            hyper.lam,
         )
-        log_prediction(log, k, episode, t, t + 1, old, ret, delta, U[s])
+        log_prediction(log, t, episode, t, T, old, target, delta, U[s])
 
 
 @loop(inline="always")
@@ -426,7 +423,7 @@ def learn(U: np.ndarray, trace: np.ndarray, episode: Trajectory, hyper: Hyper, l
     elif ALGORITHM == "true_online_td_lambda":
         learn_true_online_td_lambda(U, trace, episode, hyper, log)
     elif ALGORITHM == "offline_lambda_return":
-        learn_offline_lambda_return(U, trace, episode, hyper, log)
+        learn_offline_lambda_return(U, episode, hyper, log)
     else:
         raise ValueError("no prediction loop for this algorithm")
 

@@ -370,39 +370,65 @@ def n_step_td_update(
 
 
 @register_jitable
+def lambda_return(
+    U: np.ndarray,
+    states: np.ndarray,
+    rewards: np.ndarray,
+    bootstraps: bool,
+    gamma: float,
+    lam: float,
+) -> float:
+    """The lambda-return ``G_t`` of ``states[0]``, from the rest of its episode.
+
+    ``G_t = (1 - lambda) sum_n lambda^(n-1) G_t:t+n + lambda^(T-t-1) G_t`` (the n-step
+    returns bootstrap on U), computed backwards by its recursion
+    ``G_k = r_{k+1} + gamma ((1 - lambda) U(s_{k+1}) + lambda G_{k+1})``; lambda = 0 gives
+    TD(0)'s target, lambda = 1 the full return (Sutton & Barto 2018, section 12.1, eq. 12.3).
+
+    Args:
+        U: utilities, shape ``(n_states,)``.
+        states: ``s_t .. s_T``, shape ``(m + 1,)``; rewards: ``r_{t+1} .. r_T``, shape ``(m,)``.
+        bootstraps: False when ``s_T`` is terminal; True for a truncated episode, whose
+            lambda-return ends on ``U(s_T)``.
+        gamma, lam: discount and lambda.
+    """
+    m = rewards.shape[0]
+    ret = U[states[m]] if bootstraps else 0.0
+    next_value = ret
+    for k in range(m - 1, -1, -1):
+        ret = rewards[k] + gamma * ((1.0 - lam) * next_value + lam * ret)
+        next_value = U[states[k]]
+    return ret
+
+
+@register_jitable
 def lambda_return_update(
     U: np.ndarray,
-    state: int,
-    reward: float,
-    next_value: float,
-    next_return: float,
+    states: np.ndarray,
+    rewards: np.ndarray,
+    bootstraps: bool,
     alpha: float,
     gamma: float,
     lam: float,
 ) -> tuple[float, float]:
-    """The offline lambda-return at one state, from its recursion, latest state first.
+    """The offline lambda-return update: move ``U(s_t)`` towards its lambda-return.
 
-    ``G_t = r_{t+1} + gamma ((1 - lambda) V(s_{t+1}) + lambda G_{t+1})``, then
-    ``U(s_t) <- U(s_t) + alpha (G_t - U(s_t))``. Unrolled, ``G_t`` weights the n-step
-    return by ``(1 - lambda) lambda^(n-1)`` and the full return by what is left (Sutton &
-    Barto 2018, section 12.1, eq. 12.3; the offline algorithm of Figure 12.3). lambda = 0
-    gives TD(0)'s target, lambda = 1 the Monte Carlo return.
+    ``U(s_t) <- U(s_t) + alpha (G_t - U(s_t))`` with ``G_t = lambda_return(...)`` (Sutton &
+    Barto 2018, section 12.1, the update of the offline lambda-return algorithm).
 
     Args:
         U: utilities, shape ``(n_states,)``, in place.
-        state: s_t.
-        reward: r_{t+1}.
-        next_value: V(s_{t+1}) as it was before the episode (0 if s_{t+1} is terminal).
-        next_return: G_{t+1}; for the episode's last transition, ``next_value`` itself
-            (a truncated episode's lambda-return ends on the bootstrapped value).
+        states: ``s_t .. s_T``, shape ``(m + 1,)``: ``states[0]`` is updated.
+        rewards: ``r_{t+1} .. r_T``, shape ``(m,)``.
+        bootstraps: False when ``s_T`` is terminal.
         alpha, gamma, lam: step size, discount, lambda.
 
     Returns:
         ``(target, delta)``: ``G_t`` and ``G_t - U(s_t)`` before the update.
     """
-    target = reward + gamma * ((1.0 - lam) * next_value + lam * next_return)
-    delta = target - U[state]
-    U[state] += alpha * delta
+    target = lambda_return(U, states, rewards, bootstraps, gamma, lam)
+    delta = target - U[states[0]]
+    U[states[0]] += alpha * delta
     return target, delta
 
 

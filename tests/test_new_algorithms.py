@@ -75,11 +75,16 @@ def test_true_online_update_by_hand():
 
 
 def test_lambda_return_update_by_hand():
-    U = np.array([1.0, 2.0, 0.0])
-    # r = 1, gamma = 0.5, lam = 0.5: G = 1 + 0.5 (0.5 * V(s') + 0.5 * G') with V(s') = 2,
-    # G' = 4: 1 + 0.5 * 3 = 2.5; delta = 2.5 - U(0) = 1.5; U(0) += 0.5 * 1.5
-    target, delta = lambda_return_update(U, 0, 1.0, 2.0, 4.0, 0.5, 0.5, 0.5)
-    assert (target, delta) == (2.5, 1.5) and U.tolist() == [1.75, 2.0, 0.0]
+    U = np.array([1.0, 2.0, 3.0, 0.0])
+    states, rewards = np.array([0, 1, 2, 3]), np.array([1.0, 0.0, 2.0])
+    # gamma = 0.5, lam = 0.5, s_3 terminal. G_2 = 2; G_1 = 0 + 0.5 (0.5 * 3 + 0.5 * 2) = 1.25;
+    # G_0 = 1 + 0.5 (0.5 * 2 + 0.5 * 1.25) = 1.8125; delta = 0.8125; U(0) += 0.5 * delta
+    target, delta = lambda_return_update(U, states, rewards, False, 0.5, 0.5, 0.5)
+    assert (target, delta) == (1.8125, 0.8125) and U.tolist() == [1.40625, 2.0, 3.0, 0.0]
+    # cut before the end, the return ends on U(s_T): 2 + 0.5 * U(3), with U(3) = 4
+    U[3] = 4.0
+    target, _ = lambda_return_update(U, states[2:], rewards[2:], True, 0.5, 0.5, 0.5)
+    assert target == 4.0
 
 
 def test_double_q_update_values_the_other_tables_choice():
@@ -150,24 +155,17 @@ def n_step_return_from(states, rewards, values, t, n, gamma):
 
 
 def reference_offline_lambda_return(env, episodes, lam, alpha, gamma):
-    """Sutton & Barto 2018, section 12.1: the lambda-return as the weighted average of
-    n-step returns (eq. 12.3, the episodic form), every one from the values before the
-    episode; then each visited state moves towards its own, latest visit first."""
+    """Sutton & Barto 2018, section 12.1: at the end of each episode, for t = 0 .. T - 1,
+    V(S_t) moves towards the lambda-return, the weighted average of n-step returns (eq.
+    12.3, the episodic form) on the values as they are at that update."""
     V = np.zeros(env.n_states)
     for episode in episodes:
         S, R, T = list(episode.states), [None, *episode.rewards], len(episode)
-        before = V.copy()
-        G_lam = [
-            (1 - lam)
-            * sum(
-                lam ** (n - 1) * n_step_return_from(S, R, before, t, n, gamma)
-                for n in range(1, T - t)
-            )
-            + lam ** (T - t - 1) * n_step_return_from(S, R, before, t, T - t, gamma)
-            for t in range(T)
-        ]
-        for t in reversed(range(T)):
-            V[S[t]] += alpha * (G_lam[t] - V[S[t]])
+        for t in range(T):
+            G_lam = (1 - lam) * sum(
+                lam ** (n - 1) * n_step_return_from(S, R, V, t, n, gamma) for n in range(1, T - t)
+            ) + lam ** (T - t - 1) * n_step_return_from(S, R, V, t, T - t, gamma)
+            V[S[t]] += alpha * (G_lam - V[S[t]])
     return V
 
 
@@ -184,12 +182,21 @@ def test_offline_lambda_return_is_the_books_algorithm(lam):
     np.testing.assert_allclose(result.values[0], expected, rtol=0, atol=1e-12)
 
 
-def test_offline_lambda_return_with_lambda_1_is_monte_carlo_bit_for_bit():
-    env = cleaning_robot()
-    kw = {"episodes": 30, "seed": 5, "alpha": 0.2, "gamma": 0.9, "exploring_starts": True}
-    kw["policy"] = optimal_policy(env)
+def test_offline_lambda_return_ends_at_td0_and_at_the_full_return():
+    env = random_walk(19, -1.0, 1.0)
+    kw = {
+        "episodes": 30,
+        "seed": 5,
+        "alpha": 0.2,
+        "gamma": 0.9,
+        "policy": random_policy(env, (LEFT, RIGHT)),
+    }
+    lam_0 = run("offline_lambda_return", env, lam=0.0, **kw).values
+    np.testing.assert_array_equal(lam_0, run("td0", env, **kw).values)  # bit for bit
     lam_1 = run("offline_lambda_return", env, lam=1.0, **kw).values
-    np.testing.assert_array_equal(lam_1, run("mc", env, **kw).values)
+    longest = run("td0", env, **kw).lengths.max()
+    whole = run("n_step_td", env, n=int(longest) + 1, **kw).values  # full returns, in time order
+    np.testing.assert_allclose(lam_1, whole, rtol=0, atol=1e-12)
 
 
 @pytest.mark.parametrize("n", [1, 2, 4, 16])
