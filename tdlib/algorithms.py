@@ -197,7 +197,7 @@ TABLE: tuple[Algorithm, ...] = (
         chooses=BEFORE,
         traced=True,
         term="Q({next},{next_action})",
-        step=False,
+        step=True,
         reference="Sutton & Barto 2018, section 12.7",
     ),
     _control(
@@ -208,7 +208,7 @@ TABLE: tuple[Algorithm, ...] = (
         chooses=BEFORE,
         traced=True,
         term="max_a Q({next},a)",
-        step=False,
+        step=True,
         reference="Sutton & Barto 2018, section 12.10",
     ),
     _control(

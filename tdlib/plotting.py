@@ -237,9 +237,18 @@ class QView:
         ax: the Axes.
         decimals: digits of each printed value.
         limit: colour scale from ``-limit`` to ``+limit``; default the largest ``|Q|``.
+        arrows: draw the greedy arrow (off for tables that are not values, such as traces).
     """
 
-    def __init__(self, env, ax: Axes, *, decimals: int = 2, limit: float | None = None):
+    def __init__(
+        self,
+        env,
+        ax: Axes,
+        *,
+        decimals: int = 2,
+        limit: float | None = None,
+        arrows: bool = True,
+    ):
         from matplotlib.collections import PolyCollection
         from matplotlib.patches import Polygon
 
@@ -268,6 +277,7 @@ class QView:
             width=0.006,
             color="black",
             zorder=4,
+            visible=arrows,
         )
         for s in np.flatnonzero(~env.nonterminal):
             x, y = env.to_cell(s)

@@ -19,7 +19,7 @@ from tdlib.algorithms import BY_NAME, CONTROL, PREDICTION, check_hyper, names
 from tdlib.control import record_episode
 from tdlib.plotting import GridView, QView
 from tdlib.prediction import Episode, learn_episode
-from tdlib.rules import Update
+from tdlib.rules import TRACE_KINDS, Update, visited_trace
 from tdlib.validation import check_alpha, check_gamma
 from tdlib.worlds import ACTION_NAMES
 
@@ -402,13 +402,10 @@ def bootstrapped_term(update: Update, gamma: float) -> float | None:
     return (update.target - update.reward) / gamma
 
 
-def control_arithmetic(env, update: Update, algorithm: str, alpha: float, gamma: float) -> str:
-    """A one-step control update written out with its numbers.
-
-    ``Q((1,1),UP) <- 0.0 + 0.5 * (-0.04 + 0.9 * Q((1,2),RIGHT)=0.0 - 0.0) = -0.02`` where the
-    bootstrapped term is the table's ``term`` for the algorithm (``Q(s',a')``,
-    ``E_pi[Q(s',a)]``, ``max_a Q(s',a)``), followed by its value when the update was made.
-    """
+def target_text(env, update: Update, algorithm: str, gamma: float) -> str:
+    """A control update's target written out: ``-0.04 + 0.9 * Q((1,2),RIGHT)=0.0``, with the
+    table's ``term`` for the algorithm (``Q(s',a')``, ``E_pi[Q(s',a)]``, ``max_a Q(s',a)``)
+    followed by its value when the update was made."""
     bootstrap = bootstrapped_term(update, gamma)
     value = "" if bootstrap is None else f"={_term(bootstrap)}"
     if update.terminated:
@@ -419,32 +416,45 @@ def control_arithmetic(env, update: Update, algorithm: str, alpha: float, gamma:
             next=_cell_name(env, update.next_state), next_action=action
         )
         term += value
+    return f"{format_number(update.reward)} + {format_number(gamma)} * {term}"
+
+
+def control_arithmetic(env, update: Update, algorithm: str, alpha: float, gamma: float) -> str:
+    """A one-step control update written out with its numbers.
+
+    ``Q((1,1),UP) <- 0.0 + 0.5 * (-0.04 + 0.9 * Q((1,2),RIGHT)=0.0 - 0.0) = -0.02``.
+    """
     return (
         f"{_pair_name(env, update.state, update.action)} <- {format_number(update.old_value)} + "
-        f"{format_number(alpha)} * ({format_number(update.reward)} + "
-        f"{format_number(gamma)} * {term} "
+        f"{format_number(alpha)} * ({target_text(env, update, algorithm, gamma)} "
         f"- {_term(update.old_value)}) = {format_number(update.new_value)}"
     )
 
 
 class ControlStepThrough(StepThrough):
-    """Step through one-step control updates (SARSA, Expected SARSA, Q-learning: the
-    table's control algorithms with a step-through), episode after episode.
+    """Step through control updates (SARSA, Expected SARSA, Q-learning, SARSA(lambda),
+    Watkins's Q(lambda): the table's control algorithms with a step-through), episode
+    after episode.
 
     Each position k shows Q after update k (four values per cell, the greedy arrow), the
     state-action pair just updated framed, the tuple (s, a, r, s', a') and the update
-    written out. For Q-learning the next action a' the behaviour takes is shown beside
-    the greedy action of the target policy pi and the max that the target uses.
-    "Next episode" keeps the learned Q and samples a new episode; alpha and epsilon
-    sliders replay the current episode with the same random draws.
+    written out. For the max-based targets the next action a' the behaviour takes is shown
+    beside the greedy action of the target policy pi and the max that the target uses.
+    The lambda methods also draw every pair's eligibility trace after the update, beside
+    Q, and say which pairs moved; for Watkins's Q(lambda) the step where an exploratory a'
+    cuts every trace to 0 says so. "Next episode" keeps the learned Q and samples a new
+    episode; the alpha, epsilon (and lambda) sliders replay the current episode with the
+    same random draws.
 
     Args:
         env: the world.
-        algorithm: ``"sarsa"``, ``"expected_sarsa"`` or ``"q_learning"``.
+        algorithm: ``"sarsa"``, ``"expected_sarsa"``, ``"q_learning"``, ``"sarsa_lambda"``
+            or ``"watkins_q_lambda"``.
         alpha, gamma, epsilon: the parameters.
+        lam, trace: lambda (default 0.9) and the trace kind, for the lambda methods only.
         rule: a learner's function in place of the algorithm's rule (``tdlib.rules``).
-        lam, n, trace: not used by these algorithms; given, they raise the ``ValueError``
-            that ``run`` raises.
+        n: not used by these algorithms; given, it raises the ``ValueError`` that ``run``
+            raises (as lam and trace do for the one-step methods).
         behaviour: a fixed behaviour policy mu (an action per state), else epsilon-greedy on Q.
         Q0: action values before the first episode, default zeros.
         seed: episode i is drawn from ``np.random.default_rng([seed, i])``.
@@ -471,6 +481,9 @@ class ControlStepThrough(StepThrough):
         trace: str | None = None,
     ) -> None:
         _check_step_through(algorithm, CONTROL)
+        entry = BY_NAME[algorithm]
+        if entry.traced and lam is None:
+            lam = 0.9
         check_hyper(
             algorithm,
             family=CONTROL,
@@ -484,6 +497,7 @@ class ControlStepThrough(StepThrough):
             trace=trace,
         )
         self.env, self.algorithm, self.behaviour, self.seed = env, algorithm, behaviour, seed
+        self.traced, self.trace_kind = entry.traced, trace
         self.rule = rule
         self.exploring_starts, self.max_steps, self.gamma = (
             exploring_starts,
@@ -501,7 +515,13 @@ class ControlStepThrough(StepThrough):
         self.epsilon_slider = widgets.FloatSlider(
             value=epsilon, min=0.0, max=1.0, step=0.01, description="epsilon"
         )
-        for slider in (self.alpha_slider, self.epsilon_slider):
+        knobs = [self.alpha_slider, self.epsilon_slider]
+        if self.traced:
+            self.lam_slider = widgets.FloatSlider(
+                value=lam, min=0.0, max=1.0, step=0.01, description="lambda"
+            )
+            knobs.append(self.lam_slider)
+        for slider in knobs:
             slider.observe(lambda change: self._replay(), names="value")
         self.next_button = widgets.Button(
             description="Next episode", icon="forward", tooltip="keep Q, new episode"
@@ -510,11 +530,18 @@ class ControlStepThrough(StepThrough):
         self.image = widgets.Image(format="png")
         self.arithmetic = widgets.HTML()
         self.status = widgets.HTML()
-        self.figure = Figure(figsize=(2.0 * env.n_cols + 0.8, 1.8 * env.n_rows + 0.6), dpi=80)
-        self.view = QView(env, self.figure.add_subplot())
+        if self.traced:  # Q and the traces side by side, each a little smaller
+            self.figure = Figure(figsize=(3.0 * env.n_cols + 1.2, 1.4 * env.n_rows + 0.7), dpi=80)
+            q_ax, trace_ax = self.figure.subplots(1, 2)
+            self.view = QView(env, q_ax)
+            self.trace_view = QView(env, trace_ax, arrows=False)
+            self.trace_view.ax.set_title("eligibility traces e(s, a) after the update")
+        else:
+            self.figure = Figure(figsize=(2.0 * env.n_cols + 0.8, 1.8 * env.n_rows + 0.6), dpi=80)
+            self.view = QView(env, self.figure.add_subplot())
         self._title = self.view.ax.set_title("")
-        self.figure.subplots_adjust(left=0.08, right=0.98, bottom=0.1, top=0.9)
-        sliders = widgets.HBox([self.alpha_slider, self.epsilon_slider, self.next_button])
+        self.figure.subplots_adjust(left=0.06, right=0.98, bottom=0.12, top=0.9, wspace=0.15)
+        sliders = widgets.HBox([*knobs, self.next_button])
         super().__init__([controls, sliders, self.arithmetic, self.image, self.status])
         self._replay()
 
@@ -531,6 +558,8 @@ class ControlStepThrough(StepThrough):
             exploring_starts=self.exploring_starts,
             max_steps=max_steps,
             rule=self.rule,
+            lam=self.lam_slider.value if self.traced else None,
+            trace=self.trace_kind,
         )
 
     def _replay(self) -> None:
@@ -554,20 +583,56 @@ class ControlStepThrough(StepThrough):
         title = f"episode {self.episode_index + 1}, update k = {k} of {T}"
         if k == 0:
             self.view.update(self.values[0])
+            if self.traced:
+                self.trace_view.update(np.zeros_like(self.values[0]))
             self.arithmetic.value = "<b>Press Step</b> to apply the first update of this episode."
         else:
             update = self.updates[k - 1]
             self.view.update(self.values[k], highlight=update.state, action=update.action)
-            line = control_arithmetic(
-                env, update, self.algorithm, self.alpha_slider.value, self.gamma
-            )
-            self.arithmetic.value = (
-                f"<code style='font-size:110%'>{html.escape(line)}</code><br>"
-                + self._tuple_html(update, k)
-            )
+            if self.traced:
+                self.trace_view.update(update.trace, highlight=update.state, action=update.action)
+                lines = self._traced_lines(update, k)
+            else:
+                lines = [
+                    control_arithmetic(
+                        env, update, self.algorithm, self.alpha_slider.value, self.gamma
+                    )
+                ]
+            self.arithmetic.value = "".join(
+                f"<code style='font-size:110%'>{html.escape(x)}</code><br>" for x in lines
+            ) + self._tuple_html(update, k)
         self._title.set_text(title)
         self.status.value = self._history_html(k)
         render(self.figure, self.image)
+
+    def _traced_lines(self, update: Update, k: int) -> list[str]:
+        """A lambda method's update written out: its TD error, the update of the pair
+        just visited (alpha delta times its trace), how many pairs moved, and for Watkins's
+        Q(lambda) whether an exploratory a' cut the traces."""
+        env, alpha = self.env, self.alpha_slider.value
+        before = self.updates[k - 2].trace if k > 1 else np.zeros_like(self.values[0])
+        gamma_lam = self.gamma * self.lam_slider.value
+        kind = TRACE_KINDS[self.trace_kind or "accumulating"]
+        mark = visited_trace(gamma_lam * before[update.state, update.action], alpha, kind)
+        target = target_text(env, update, self.algorithm, self.gamma)
+        moved = int(np.count_nonzero(self.values[k] != self.values[k - 1]))
+        lines = [
+            f"delta = {target} - {_term(update.old_value)} = {format_number(update.delta)}",
+            f"{_pair_name(env, update.state, update.action)} <- "
+            f"{format_number(update.old_value)} + {format_number(alpha)} * "
+            f"{_term(update.delta)} * e={format_number(mark)} = {format_number(update.new_value)}",
+            f"every pair moves by alpha * delta * e(s, a): {moved} pairs moved "
+            f"(traces decay by gamma * lambda = {format_number(gamma_lam)} a step)",
+        ]
+        if not update.terminated and not update.trace.any():
+            row = self.values[k - 1][update.next_state]
+            greedy = " or ".join(ACTION_NAMES[a] for a in np.flatnonzero(row == row.max()))
+            lines.append(
+                f"CUT: a' = {ACTION_NAMES[update.next_action]} is exploratory (greedy in "
+                f"{_cell_name(env, update.next_state)}: {greedy}), so every trace is set to 0: "
+                "what follows says nothing about the greedy policy"
+            )
+        return lines
 
     def _tuple_html(self, update: Update, k: int) -> str:
         env = self.env

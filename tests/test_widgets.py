@@ -113,7 +113,7 @@ def test_step_through_rejects_other_algorithms():
     with pytest.raises(ValueError, match=r"algorithm must be one of \['td0', 'td_lambda'\]"):
         PredictionStepThrough(env, episode_from_cells(env, POST_EPISODE), algorithm="mc")
     with pytest.raises(ValueError, match="the control algorithms with a step-through"):
-        ControlStepThrough(env, algorithm="sarsa_lambda")
+        ControlStepThrough(env, algorithm="n_step_sarsa")
     # The same validator as run(): an argument the algorithm does not take.
     with pytest.raises(ValueError, match="trace is used only by 'td_lambda', .*, not by 'td0'"):
         PredictionStepThrough(env, episode_from_cells(env, POST_EPISODE), trace="replacing")
@@ -181,7 +181,7 @@ def test_control_step_through_sarsa_and_q_learning():
     assert [(u.state, u.action) for u in q.updates] == [(u.state, u.action) for u in before]
     assert "0.1 * (-0.04" in shown(q)
     with pytest.raises(ValueError, match="algorithm must be"):
-        ControlStepThrough(env, algorithm="sarsa_lambda")
+        ControlStepThrough(env, algorithm="double_q_learning")
 
 
 @pytest.mark.parametrize("algorithm", ["sarsa", "expected_sarsa", "q_learning"])
@@ -214,3 +214,48 @@ def test_control_arithmetic_shows_each_targets_bootstrapped_term(algorithm):
     assert not first.terminated and bootstrapped_term(first, 0.0) is None
     term = control_arithmetic(env, first, algorithm, 0.5, 0.0).split(" + 0.0 * ")[1].split(" - ")[0]
     assert term.startswith(("Q(", "E_pi[Q(", "max_a Q(")) and "=" not in term
+
+
+def test_watkins_step_through_shows_the_cut_and_the_traces():
+    from tdlib.widgets import ControlStepThrough
+
+    env = cleaning_robot()
+    w = ControlStepThrough(env, algorithm="watkins_q_lambda", alpha=0.5, gamma=0.9, epsilon=0.5)
+    assert w.lam_slider.value == 0.9 and len(w.figure.axes) == 2
+    cuts = []
+    for k, update in enumerate(w.updates, start=1):
+        w.k_slider.value = k
+        row = w.values[k - 1][update.next_state]  # Q before the update, in s'
+        exploratory = not update.terminated and row[update.next_action] < row.max()
+        assert ("CUT:" in shown(w)) == exploratory  # said exactly where the rule cuts
+        if exploratory:
+            assert not update.trace.any()
+            cuts.append(k)
+        elif not update.terminated:
+            # the pair just visited carries a trace of at least 1 after marking
+            assert update.trace[update.state, update.action] >= 1.0
+    assert cuts, "this seed's episode has an exploratory action"
+    text = shown(w)
+    assert "every pair moves by alpha * delta * e(s, a)" in text and "e=" in text
+
+
+def test_sarsa_lambda_step_through_moves_every_traced_pair():
+    from tdlib.widgets import ControlStepThrough
+
+    env = cleaning_robot()
+    w = ControlStepThrough(env, algorithm="sarsa_lambda", alpha=0.5, gamma=0.9, epsilon=0.1, seed=3)
+    for _ in range(4):
+        w.step_button.click()
+    k, update = w.k, w.updates[w.k - 1]
+    moved = np.count_nonzero(w.values[k] != w.values[k - 1])
+    traced = np.count_nonzero(update.trace)
+    assert moved == traced or update.delta == 0  # every pair with a trace, no other
+    assert f"{moved} pairs moved" in shown(w)
+    image = w.image.value
+    w.lam_slider.value = 0.0  # lambda = 0: SARSA, only the visited pair moves
+    k, update = w.k, w.updates[w.k - 1]
+    assert np.count_nonzero(w.values[k] != w.values[k - 1]) <= 1 and w.image.value != image
+    with pytest.raises(ValueError, match="n is used only by"):
+        ControlStepThrough(env, algorithm="sarsa_lambda", n=2)
+    with pytest.raises(ValueError, match="lam is used only by"):
+        ControlStepThrough(env, algorithm="sarsa", lam=0.5)
