@@ -97,6 +97,18 @@ PROBES = {
         """
         for name in ("06_sarsa.ipynb", "08_q_learning.ipynb")
     },
+    "11_lambda_control.ipynb": """
+        sarsa_lambda, watkins = first(ControlStepThrough), first(ControlStepThrough, 1)
+        for _ in range(3):
+            sarsa_lambda.step_button.click()
+        print("sarsa_lambda:", html.unescape(sarsa_lambda.arithmetic.value).split("<br>")[2])
+        for clicks in range(1, len(watkins.updates) + 1):
+            watkins.step_button.click()
+            if "CUT:" in watkins.arithmetic.value:
+                break
+        cut = watkins.updates[watkins.k - 1]
+        print("watkins cut after", clicks, "clicks; traces left:", cut.trace.any())
+        """,
     "12_classical_conditioning.ipynb": """
         plot = first(LivePlot)
         for name, value in (("isi", 3), ("trace_interval", 5), ("gamma", 0.8)):

@@ -64,3 +64,9 @@ def test_12_conditioning_sliders(probe):
     # a trace interval the ISI cannot hold is drawn at the longest it can be (2), and the
     # title says so; 0.518 = gamma^(ISI - 1) * lambda^2 = 0.64 * 0.81
     assert "title: ISI 3, trace interval 2, gamma 0.8: onset strength 0.518" in text
+
+
+def test_11_traces_move_every_pair_and_watkins_cuts(probe):
+    text = probe("11_lambda_control.ipynb")
+    assert "sarsa_lambda: <code style='font-size:110%'>every pair moves by alpha * delta" in text
+    assert "watkins cut after" in text and "traces left: False" in text

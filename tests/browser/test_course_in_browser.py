@@ -77,6 +77,17 @@ def interact_03(panel) -> None:
     nudge_and_wait_for_redraw(panel, "lam")
 
 
+def interact_11(panel) -> None:
+    """Step Watkins's Q(lambda) (the second step-through) until it cuts its traces."""
+    box = panel.locator(".jupyter-widgets.widget-vbox:has(label:text-is('lambda'))").nth(1)
+    step = box.locator("button:has-text('Step')").first
+    for _ in range(5):
+        REDRAW_TIMES.append(click_and_wait_for_redraw(panel, box, step))
+        if box.get_by_text("CUT:").count():
+            break
+    box.get_by_text("CUT:").first.wait_for(timeout=5_000)
+
+
 def interact_12(panel) -> None:
     for label in ("ISI", "trace interval", "gamma"):
         nudge_and_wait_for_redraw(panel, label)
@@ -96,6 +107,7 @@ INTERACTIONS = {
     "03_eligibility_traces.ipynb": interact_03,
     "06_sarsa.ipynb": interact_control,
     "08_q_learning.ipynb": interact_control,
+    "11_lambda_control.ipynb": interact_11,
     "12_classical_conditioning.ipynb": interact_12,
 }
 # Notebooks run only through the cell that shows their widget: the experiments after it
