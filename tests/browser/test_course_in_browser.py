@@ -135,12 +135,46 @@ def test_notebook_in_the_browser(notebook_page, artifacts, name):
         )
         assert stderr.all_inner_texts() == [], f"{name} printed to stderr or raised"
         INTERACTIONS[name](panel)
+        for i, box in enumerate(step_throughs(panel)):
+            box.evaluate("el => el.scrollIntoView({block: 'start'})")
+            before = image_src(box)
+            nudge(box, "update k", "End")  # the last update: the longest arithmetic
+            handle = box.locator("img").first.element_handle()
+            panel.page.wait_for_function(
+                "([img, old]) => img.getAttribute('src') !== old",
+                arg=[handle, before],
+                timeout=10_000,
+            )
+            height, room = step_through_height(panel, box)
+            (artifacts / f"fit-{Path(name).stem}-{i}.txt").write_text(f"{height:.0f} {room:.0f}\n")
+            assert height <= room, (
+                f"{name}: step-through {i} is {height:.0f} px from its controls to the bottom "
+                f"of its grid, the notebook shows {room:.0f} px at 1400 x 1000"
+            )
         widgets_area = panel.locator(".jp-OutputArea-child:has(.jupyter-widgets img)")
         widgets_area.first.screenshot(
             path=str(artifacts / "screenshots" / f"{Path(name).stem}.png")
         )
     open_solutions(panel, name)
     assert errors == [], f"browser console errors in {name}: {errors}"
+
+
+def step_throughs(panel) -> list:
+    """The notebook's step-through widgets: the boxes whose own children hold a Step button
+    row and a picture."""
+    boxes = panel.locator(".widget-vbox:has(> .widget-image):has(button:has-text('Step'))")
+    return [boxes.nth(i) for i in range(boxes.count())]
+
+
+def step_through_height(panel, box) -> tuple[float, float]:
+    """How tall a step-through is from the top of its controls to the bottom of its picture,
+    and how tall the notebook's visible area is: the picture, the arithmetic and the
+    controls fit one screen when the first is at most the second."""
+    box.evaluate("el => el.scrollIntoView({block: 'start'})")
+    top = box.bounding_box()["y"]
+    image = box.locator(":scope > .widget-image").first.bounding_box()
+    area = panel.locator(".jp-WindowedPanel-outer, .jp-Notebook").first.bounding_box()
+    return image["y"] + image["height"] - top, area["height"]
 
 
 def open_solutions(panel, name: str) -> None:
