@@ -1,0 +1,632 @@
+"""Checks of learners' own rules: ``check_rule(fn, name)`` says at once what is wrong.
+
+A learner writes an update rule with the exact signature of tdlib's (``tdlib.rules``).
+``check_rule`` runs both on hand-made cases (a terminal next state, gamma = 0, alpha = 1,
+a state that is its own successor, ties, an exploratory action for Watkins, ...) and on a
+seeded episode, and returns a ``Report`` that names the first case where they disagree:
+the inputs, what tdlib's rule gives and what the learner's gives, and a hint. The hint is
+found, not guessed: each exercise lists the mistakes learners really make, as rules, and
+the hint is that of the mistake whose numbers are the learner's. tdlib's code is never
+shown, only its numbers.
+"""
+
+from __future__ import annotations
+
+import copy
+import inspect
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from tdlib import rules
+from tdlib.policies import max_value
+
+NOT_WRITTEN = "not written yet"
+IN_PLACE = (
+    "your rule left the table unchanged: update it in place (U[state] += ..., not a copy "
+    "such as U = U.copy() or U = U + ...), because the loops read the same array again"
+)
+GENERIC = "compare your rule with the equation term by term, on the inputs above"
+
+
+class Case(NamedTuple):
+    """One hand-made input: what it tests, and the rule's arguments."""
+
+    title: str
+    args: tuple
+
+
+class Mistake(NamedTuple):
+    """A mistake learners make, as a rule with the same signature, and its hint."""
+
+    hint: str
+    rule: Callable
+
+
+@dataclass(frozen=True)
+class Exercise:
+    """A rule to write: tdlib's version, the hand-made cases, the known mistakes.
+
+    Attributes:
+        name: the rule's name in ``tdlib.rules`` (what the learner passes to ``check_rule``).
+        reference: tdlib's rule.
+        cases: the hand-made inputs, in the order they are tried.
+        mistakes: the known wrong versions, each with its hint.
+        episode: ``episode(fn) -> (expected, got, what)`` runs a seeded episode with tdlib's
+            rule and with ``fn`` and returns what each gave, or None for none.
+        returns: the names of the rule's returned values, for the report.
+    """
+
+    name: str
+    reference: Callable
+    cases: tuple[Case, ...]
+    mistakes: tuple[Mistake, ...] = ()
+    episode: Callable | None = None
+    returns: tuple[str, ...] = ("target", "delta")
+
+
+@dataclass
+class Report:
+    """What ``check_rule`` found. True when the rule passed every case.
+
+    Attributes:
+        name: the exercise.
+        passed: whether every case (and the seeded episode) agreed with tdlib's rule.
+        status: ``"passed"``, ``"not written yet"`` or ``"wrong"``.
+        case: the title of the first case that disagreed.
+        inputs: that case's arguments, by parameter name.
+        expected, got: what tdlib's rule and the learner's gave (returned values and the
+            arrays after the call).
+        hint: the mistake the learner's numbers match, or a general pointer.
+        checked: how many cases agreed.
+    """
+
+    name: str
+    passed: bool
+    status: str
+    case: str = ""
+    inputs: dict[str, Any] = field(default_factory=dict)
+    expected: dict[str, Any] = field(default_factory=dict)
+    got: dict[str, Any] = field(default_factory=dict)
+    hint: str = ""
+    checked: int = 0
+
+    def __bool__(self) -> bool:
+        return self.passed
+
+    @property
+    def text(self) -> str:
+        """The report as plain text, as the notebook shows it."""
+        if self.status == NOT_WRITTEN:
+            return (
+                f"{self.name}: not written yet. Replace the raise NotImplementedError with "
+                "your rule."
+            )
+        if self.passed:
+            return f"{self.name}: correct. {self.checked} cases agree with tdlib's rule{self.hint}."
+        lines = [f"{self.name}: not right yet, on the case '{self.case}'."]
+        if self.inputs:
+            lines.append("  inputs:   " + _show(self.inputs))
+        if self.expected or self.got:
+            lines.append("  expected: " + _show(self.expected))
+            lines.append("  yours:    " + _show(self.got))
+        lines.append(f"  hint: {self.hint}")
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.text
+
+    def _repr_markdown_(self) -> str:
+        mark = "✅" if self.passed else ("✏️" if self.status == NOT_WRITTEN else "❌")
+        return f"{mark} <pre>{self.text}</pre>"
+
+
+def _show(values: dict[str, Any]) -> str:
+    def one(v):
+        if isinstance(v, np.ndarray):
+            return np.array2string(np.round(v, 10), separator=", ")
+        if isinstance(v, float):
+            return f"{v:.10g}"
+        return repr(v)
+
+    return ", ".join(f"{k} = {one(v)}" for k, v in values.items())
+
+
+def _call(rule: Callable, args: tuple) -> tuple[Any, tuple]:
+    """Call ``rule`` on copies of ``args``; its result and the copies after the call."""
+    mine = copy.deepcopy(args)
+    return rule(*mine), mine
+
+
+def _outcome(
+    names: list[str], returns: tuple[str, ...], args: tuple, result: Any, after: tuple
+) -> dict[str, Any]:
+    """What a call gave: its returned values (named ``returns`` when there are as many)
+    and every float array argument after it."""
+    values = result if isinstance(result, tuple) else (result,)
+    labels = (
+        returns if len(values) == len(returns) else [f"returned[{i}]" for i in range(len(values))]
+    )
+    shown = dict(zip(labels, values, strict=True))
+    for name, before, now in zip(names, args, after, strict=True):
+        if isinstance(before, np.ndarray) and before.dtype.kind == "f":
+            shown[f"{name} after"] = now
+    return shown
+
+
+def _same(a: dict[str, Any], b: dict[str, Any]) -> bool:
+    if a.keys() != b.keys():
+        return False
+    for key in a:
+        try:
+            x, y = np.asarray(a[key], dtype=float), np.asarray(b[key], dtype=float)
+        except (TypeError, ValueError):
+            return False
+        if x.shape != y.shape or not np.allclose(x, y, rtol=0, atol=1e-10):
+            return False
+    return True
+
+
+def check_rule(fn: Callable | None, name: str) -> Report:
+    """Check a learner's rule against tdlib's rule ``name`` and say what is wrong.
+
+    Args:
+        fn: the learner's function, with the exact signature of ``tdlib.rules.<name>``
+            (a stub that raises ``NotImplementedError``, or None, is "not written yet").
+        name: the exercise, one of ``EXERCISES`` (``"td0_update"``, ``"sarsa_update"``, ...).
+
+    Returns:
+        A ``Report``: true when every hand-made case and the seeded episode agree; else
+        it names the first case that disagrees, the inputs, both outputs and a hint.
+    """
+    if name not in EXERCISES:
+        raise ValueError(f"name must be one of {sorted(EXERCISES)}, got {name!r}")
+    exercise = EXERCISES[name]
+    if fn is None:
+        return Report(name, False, NOT_WRITTEN)
+    wanted = list(inspect.signature(exercise.reference).parameters)
+    try:
+        got_params = list(inspect.signature(fn).parameters)
+    except (TypeError, ValueError):
+        raise ValueError(f"fn must be a function, got {fn!r}") from None
+    if len(got_params) != len(wanted):
+        return Report(
+            name,
+            False,
+            "wrong",
+            case="the signature",
+            hint=f"the rule takes {len(wanted)} parameters, ({', '.join(wanted)}); "
+            f"yours takes {len(got_params)}, ({', '.join(got_params)})",
+        )
+    for checked, case in enumerate(exercise.cases):
+        expected = _outcome(
+            wanted, exercise.returns, case.args, *_call(exercise.reference, case.args)
+        )
+        try:
+            got = _outcome(wanted, exercise.returns, case.args, *_call(fn, case.args))
+        except NotImplementedError:
+            return Report(name, False, NOT_WRITTEN)
+        except Exception as error:  # noqa: BLE001 - any error of the learner's is reported
+            return Report(
+                name,
+                False,
+                "wrong",
+                case=case.title,
+                inputs=dict(zip(wanted, case.args, strict=True)),
+                hint=f"your rule raised {type(error).__name__}: {error}",
+                checked=checked,
+            )
+        if not _same(expected, got):
+            return Report(
+                name,
+                False,
+                "wrong",
+                case=case.title,
+                inputs=dict(zip(wanted, case.args, strict=True)),
+                expected=expected,
+                got=got,
+                hint=_hint(exercise, wanted, case, expected, got),
+                checked=checked,
+            )
+    episode = ""
+    if exercise.episode is not None:
+        expected, got, what = exercise.episode(fn)
+        if not _same(expected, got):
+            return Report(
+                name,
+                False,
+                "wrong",
+                case=what,
+                expected=expected,
+                got=got,
+                hint=GENERIC,
+                checked=len(exercise.cases),
+            )
+        episode = f", and so does {what}"
+    return Report(name, True, "passed", hint=episode, checked=len(exercise.cases))
+
+
+def _hint(exercise: Exercise, names: list[str], case: Case, expected: dict, got: dict) -> str:
+    """The hint of the known mistake that gives the learner's numbers on ``case``."""
+    tables = [k for k, v in expected.items() if k.endswith(" after")]
+    unchanged = {k: v for k, v in zip(names, case.args, strict=True) if f"{k} after" in tables}
+    if (
+        tables
+        and all(np.array_equal(got[f"{k} after"], v) for k, v in unchanged.items())
+        and not all(np.array_equal(expected[f"{k} after"], v) for k, v in unchanged.items())
+    ):
+        return IN_PLACE
+    for mistake in exercise.mistakes:
+        mistaken = _outcome(names, exercise.returns, case.args, *_call(mistake.rule, case.args))
+        if _same(mistaken, got):
+            return mistake.hint
+    return GENERIC
+
+
+# ---------------------------------------------------------------- TD(0)
+def _td0_no_terminal(U, state, reward, next_state, terminated, alpha, gamma):
+    target = reward + gamma * U[next_state]
+    delta = target - U[state]
+    U[state] += alpha * delta
+    return target, delta
+
+
+def _td0_no_discount(U, state, reward, next_state, terminated, alpha, gamma):
+    target = reward + (1.0 - terminated) * U[next_state]
+    delta = target - U[state]
+    U[state] += alpha * delta
+    return target, delta
+
+
+def _td0_moves_by_target(U, state, reward, next_state, terminated, alpha, gamma):
+    target = reward + gamma * (1.0 - terminated) * U[next_state]
+    delta = target - U[state]
+    U[state] += alpha * target
+    return target, delta
+
+
+def _td0_sign(U, state, reward, next_state, terminated, alpha, gamma):
+    target = reward + gamma * (1.0 - terminated) * U[next_state]
+    delta = U[state] - target
+    U[state] += alpha * delta
+    return target, delta
+
+
+def _td0_swapped(U, state, reward, next_state, terminated, alpha, gamma):
+    target, delta = rules.td0_update(U, state, reward, next_state, terminated, alpha, gamma)
+    return delta, target
+
+
+TERMINAL_HINT = (
+    "after a transition into a terminal there is nothing to bootstrap on: the target is the "
+    "reward alone (multiply the bootstrapped term by 1 - terminated)"
+)
+SWAPPED_HINT = "return (target, delta), in that order"
+
+
+def _td0_episode(fn):
+    from tdlib.prediction import episode_from_cells, learn_episode
+    from tdlib.worlds import cleaning_robot
+
+    env = cleaning_robot()
+    cells = [(1, 1), (1, 2), (1, 3), (1, 2), (1, 3), (2, 3), (3, 3), (4, 3)]
+    episode = episode_from_cells(env, cells)
+    kw = {"alpha": 0.1, "gamma": 0.9}
+    expected, _ = learn_episode(np.zeros(env.n_states), episode, **kw)
+    got, _ = learn_episode(np.zeros(env.n_states), episode, rule=fn, **kw)
+    return {"U after": expected}, {"U after": got}, "the post's worked episode"
+
+
+# ---------------------------------------------------------------- SARSA, Q-learning
+def _sarsa_max(Q, state, action, reward, next_state, next_action, terminated, alpha, gamma):
+    best = Q[next_state].max()
+    target = reward + gamma * (1.0 - terminated) * best
+    delta = target - Q[state, action]
+    Q[state, action] += alpha * delta
+    return target, delta
+
+
+def _sarsa_same_action(Q, state, action, reward, next_state, next_action, terminated, alpha, gamma):
+    target = reward + gamma * (1.0 - terminated) * Q[next_state, action]
+    delta = target - Q[state, action]
+    Q[state, action] += alpha * delta
+    return target, delta
+
+
+def _sarsa_no_terminal(Q, state, action, reward, next_state, next_action, terminated, alpha, gamma):
+    return rules.sarsa_update(
+        Q, state, action, reward, next_state, next_action, False, alpha, gamma
+    )
+
+
+def _q_next_action(Q, state, action, reward, next_state, terminated, alpha, gamma, n_next_actions):
+    target = reward + gamma * (1.0 - terminated) * Q[next_state, action]
+    delta = target - Q[state, action]
+    Q[state, action] += alpha * delta
+    return target, delta
+
+
+def _q_all_columns(Q, state, action, reward, next_state, terminated, alpha, gamma, n_next_actions):
+    target = reward + gamma * (1.0 - terminated) * Q[next_state].max()
+    delta = target - Q[state, action]
+    Q[state, action] += alpha * delta
+    return target, delta
+
+
+def _q_no_terminal(Q, state, action, reward, next_state, terminated, alpha, gamma, n_next_actions):
+    return rules.q_learning_update(
+        Q, state, action, reward, next_state, False, alpha, gamma, n_next_actions
+    )
+
+
+def _q_table():
+    Q = np.array([[0.5, -0.2, 0.1, 0.0], [0.3, 0.9, -0.4, 0.2], [0.0, 0.0, 0.0, 0.0]])
+    Q[2] = [0.7, 0.7, -1.0, 5.0]  # state 2 has 3 actions: the 5.0 is not one of them
+    return Q
+
+
+# ---------------------------------------------------------------- Watkins's Q(lambda)
+def _watkins_variant(
+    *, cut: bool = True, target_max: bool = True, decay: bool = True, decay_after_mark: bool = False
+):
+    """A version of Watkins's rule with one thing changed, for the hints."""
+
+    def rule(
+        Q,
+        trace,
+        state,
+        action,
+        reward,
+        next_state,
+        next_action,
+        terminated,
+        alpha,
+        gamma,
+        lam,
+        kind,
+        n_next_actions,
+    ):
+        best = max_value(Q, next_state, n_next_actions)
+        exploratory = Q[next_state, next_action] < best
+        bootstrap = best if target_max else Q[next_state, next_action]
+        target = reward + gamma * (1.0 - terminated) * bootstrap
+        delta = target - Q[state, action]
+        factor = gamma * lam if decay else 1.0
+        if decay_after_mark:
+            trace[state, action] = rules.visited_trace(trace[state, action], alpha, kind)
+            trace *= factor
+        else:
+            trace *= factor
+            trace[state, action] = rules.visited_trace(trace[state, action], alpha, kind)
+        Q += alpha * delta * trace
+        if cut and exploratory:
+            trace[:] = 0.0
+        return target, delta
+
+    return rule
+
+
+# ---------------------------------------------------------------- Rescorla-Wagner
+def _rw_all_cs(V, present, us, alpha, lambda_max):
+    prediction = float(V @ present)
+    delta = lambda_max * us - prediction
+    V += alpha * delta
+    return prediction, delta
+
+
+def _rw_own_error(V, present, us, alpha, lambda_max):
+    prediction = float(V @ present)
+    delta = lambda_max * us - prediction
+    V += alpha * present * (lambda_max * us - V)
+    return prediction, delta
+
+
+EXERCISES: dict[str, Exercise] = {
+    "td0_update": Exercise(
+        "td0_update",
+        rules.td0_update,
+        (
+            Case("an ordinary step", (np.array([0.1, 0.5, 0.0]), 0, -0.04, 1, False, 0.1, 0.9)),
+            Case(
+                "a transition into a terminal",
+                (np.array([0.2, 0.5, 0.7]), 1, 1.0, 2, True, 0.5, 0.9),
+            ),
+            Case("gamma = 0", (np.array([0.3, 0.6, 0.0]), 0, -0.04, 1, False, 0.5, 0.0)),
+            Case("alpha = 1", (np.array([0.3, 0.6, 0.0]), 0, -0.04, 1, False, 1.0, 0.9)),
+            Case(
+                "a state that is its own successor (a move into a wall)",
+                (np.array([0.4, 0.6, 0.0]), 0, -0.04, 0, False, 0.5, 0.9),
+            ),
+        ),
+        (
+            Mistake(TERMINAL_HINT, _td0_no_terminal),
+            Mistake("discount the next state's value: r + gamma * U(s')", _td0_no_discount),
+            Mistake(
+                "move U(s) by alpha times the TD error (target - U(s)), not by the target",
+                _td0_moves_by_target,
+            ),
+            Mistake("the TD error is target - U(s), not U(s) - target", _td0_sign),
+            Mistake(SWAPPED_HINT, _td0_swapped),
+        ),
+        _td0_episode,
+    ),
+    "sarsa_update": Exercise(
+        "sarsa_update",
+        rules.sarsa_update,
+        (
+            Case("an ordinary step", (_q_table(), 0, 1, -0.04, 1, 3, False, 0.5, 0.9)),
+            Case(
+                "a' is not the best action of s'", (_q_table(), 0, 0, -0.04, 1, 2, False, 0.5, 0.9)
+            ),
+            Case("a transition into a terminal", (_q_table(), 1, 1, 1.0, 0, 0, True, 0.5, 0.9)),
+        ),
+        (
+            Mistake(
+                "that is Q-learning's target: SARSA bootstraps on Q(s', a'), the action it "
+                "will actually take next, not on the max over the actions of s'",
+                _sarsa_max,
+            ),
+            Mistake("bootstrap on the next action a' (next_action), not on a", _sarsa_same_action),
+            Mistake(TERMINAL_HINT, _sarsa_no_terminal),
+        ),
+    ),
+    "q_learning_update": Exercise(
+        "q_learning_update",
+        rules.q_learning_update,
+        (
+            Case("an ordinary step", (_q_table(), 0, 0, -0.04, 1, False, 0.5, 0.9, 4)),
+            Case(
+                "s' has only 3 of the 4 actions (the max runs over n_next_actions)",
+                (_q_table(), 0, 1, -0.04, 2, False, 0.5, 0.9, 3),
+            ),
+            Case("a transition into a terminal", (_q_table(), 1, 1, 1.0, 0, True, 0.5, 0.9, 4)),
+        ),
+        (
+            Mistake(
+                "Q-learning bootstraps on max_a Q(s', a), the best action of s', whatever "
+                "action is taken next; you bootstrapped on one action",
+                _q_next_action,
+            ),
+            Mistake(
+                "take the max over the actions s' has, Q[next_state, :n_next_actions]",
+                _q_all_columns,
+            ),
+            Mistake(TERMINAL_HINT, _q_no_terminal),
+        ),
+    ),
+    "watkins_q_lambda_update": Exercise(
+        "watkins_q_lambda_update",
+        rules.watkins_q_lambda_update,
+        (
+            Case(
+                "a' is greedy: the traces live on",
+                (
+                    _q_table(),
+                    np.array([[0.5, 0, 0, 0], [0, 0, 0, 0], [0, 0.25, 0, 0]]),
+                    0,
+                    1,
+                    -0.04,
+                    1,
+                    1,
+                    False,
+                    0.5,
+                    0.9,
+                    0.8,
+                    rules.ACCUMULATING,
+                    4,
+                ),
+            ),
+            Case(
+                "a' is exploratory: every trace is cut after the update",
+                (
+                    _q_table(),
+                    np.array([[0.5, 0, 0, 0], [0, 0, 0, 0], [0, 0.25, 0, 0]]),
+                    0,
+                    1,
+                    -0.04,
+                    1,
+                    2,
+                    False,
+                    0.5,
+                    0.9,
+                    0.8,
+                    rules.ACCUMULATING,
+                    4,
+                ),
+            ),
+            Case(
+                "a state-action pair visited again (accumulating traces add 1)",
+                (
+                    _q_table(),
+                    np.array([[0.5, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0.0]]),
+                    0,
+                    0,
+                    -0.04,
+                    1,
+                    1,
+                    False,
+                    0.5,
+                    0.9,
+                    0.8,
+                    rules.ACCUMULATING,
+                    4,
+                ),
+            ),
+            Case(
+                "replacing traces set the visited pair's trace to 1",
+                (
+                    _q_table(),
+                    np.array([[0.5, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0.0]]),
+                    0,
+                    0,
+                    -0.04,
+                    1,
+                    1,
+                    False,
+                    0.5,
+                    0.9,
+                    0.8,
+                    rules.REPLACING,
+                    4,
+                ),
+            ),
+        ),
+        (
+            Mistake(
+                "after an exploratory a' (Q(s', a') below the max) set every trace to 0: the "
+                "return that follows is not the greedy policy's",
+                _watkins_variant(cut=False),
+            ),
+            Mistake(
+                "Watkins's target is Q-learning's, r + gamma max_a Q(s', a); you bootstrapped on "
+                "Q(s', a') as SARSA(lambda) does",
+                _watkins_variant(target_max=False),
+            ),
+            Mistake(
+                "decay every trace by gamma * lambda first, then mark the pair just visited",
+                _watkins_variant(decay_after_mark=True),
+            ),
+            Mistake(
+                "every trace fades by gamma * lambda each step: multiply the traces by it",
+                _watkins_variant(decay=False),
+            ),
+        ),
+    ),
+    "rescorla_wagner_update": Exercise(
+        "rescorla_wagner_update",
+        rules.rescorla_wagner_update,
+        (
+            Case(
+                "two CSs present, one absent",
+                (
+                    np.array([0.2, 0.3, 0.7]),
+                    np.array([1.0, 1.0, 0.0]),
+                    1.0,
+                    np.array([0.1, 0.2, 0.5]),
+                    1.0,
+                ),
+            ),
+            Case(
+                "no US (extinction)",
+                (
+                    np.array([0.6, 0.3, 0.0]),
+                    np.array([1.0, 0.0, 0.0]),
+                    0.0,
+                    np.array([0.2, 0.2, 0.2]),
+                    1.0,
+                ),
+            ),
+        ),
+        (
+            Mistake("only the CSs present on the trial move: multiply by present", _rw_all_cs),
+            Mistake(
+                "the error is shared: lambda * US minus the sum of V over all present CSs, "
+                "not each CS's own V",
+                _rw_own_error,
+            ),
+        ),
+        returns=("prediction", "delta"),
+    ),
+}

@@ -1,0 +1,252 @@
+"""``check_rule`` names the mistakes learners make: each wrong rule below is written the
+way a learner would write it (not taken from the checker), and must draw its hint; the
+right versions, written with scalars and loops, must pass."""
+
+import numpy as np
+import pytest
+
+from tdlib.exercises import EXERCISES, IN_PLACE, check_rule
+
+
+# ---------------------------------------------------------------- TD(0)
+def td0_right(U, state, reward, next_state, terminated, alpha, gamma):
+    future = 0.0 if terminated else U[next_state]
+    target = reward + gamma * future
+    delta = target - U[state]
+    U[state] = U[state] + alpha * delta
+    return target, delta
+
+
+def td0_bootstraps_on_terminal(U, state, reward, next_state, terminated, alpha, gamma):
+    target = reward + gamma * U[next_state]
+    delta = target - U[state]
+    U[state] += alpha * delta
+    return target, delta
+
+
+def td0_forgets_gamma(U, state, reward, next_state, terminated, alpha, gamma):
+    target = reward + (0.0 if terminated else U[next_state])
+    delta = target - U[state]
+    U[state] += alpha * delta
+    return target, delta
+
+
+def td0_on_a_copy(U, state, reward, next_state, terminated, alpha, gamma):
+    U = U.copy()
+    return td0_right(U, state, reward, next_state, terminated, alpha, gamma)
+
+
+def td0_backwards_error(U, state, reward, next_state, terminated, alpha, gamma):
+    target = reward + gamma * (0.0 if terminated else U[next_state])
+    delta = U[state] - target
+    U[state] += alpha * delta
+    return target, delta
+
+
+def td0_returns_swapped(U, state, reward, next_state, terminated, alpha, gamma):
+    target, delta = td0_right(U, state, reward, next_state, terminated, alpha, gamma)
+    return delta, target
+
+
+def td0_stub(U, state, reward, next_state, terminated, alpha, gamma):
+    raise NotImplementedError
+
+
+# ---------------------------------------------------------------- SARSA and Q-learning
+def sarsa_right(Q, state, action, reward, next_state, next_action, terminated, alpha, gamma):
+    target = reward if terminated else reward + gamma * Q[next_state, next_action]
+    delta = target - Q[state, action]
+    Q[state, action] += alpha * delta
+    return target, delta
+
+
+def sarsa_with_max(Q, state, action, reward, next_state, next_action, terminated, alpha, gamma):
+    best = max(Q[next_state, a] for a in range(Q.shape[1]))
+    target = reward if terminated else reward + gamma * best
+    delta = target - Q[state, action]
+    Q[state, action] += alpha * delta
+    return target, delta
+
+
+def q_right(Q, state, action, reward, next_state, terminated, alpha, gamma, n_next_actions):
+    best = Q[next_state, 0]
+    for a in range(1, n_next_actions):
+        best = max(best, Q[next_state, a])
+    target = reward if terminated else reward + gamma * best
+    delta = target - Q[state, action]
+    Q[state, action] += alpha * delta
+    return target, delta
+
+
+def q_with_the_taken_action(
+    Q, state, action, reward, next_state, terminated, alpha, gamma, n_next_actions
+):
+    target = reward if terminated else reward + gamma * Q[next_state, action]
+    delta = target - Q[state, action]
+    Q[state, action] += alpha * delta
+    return target, delta
+
+
+def q_max_over_every_column(
+    Q, state, action, reward, next_state, terminated, alpha, gamma, n_next_actions
+):
+    target = reward if terminated else reward + gamma * np.max(Q[next_state])
+    delta = target - Q[state, action]
+    Q[state, action] += alpha * delta
+    return target, delta
+
+
+# ---------------------------------------------------------------- Watkins's Q(lambda)
+def watkins(cut=True, sarsa_target=False, mark_then_decay=False, decay=True):
+    def rule(
+        Q,
+        trace,
+        state,
+        action,
+        reward,
+        next_state,
+        next_action,
+        terminated,
+        alpha,
+        gamma,
+        lam,
+        kind,
+        n_next_actions,
+    ):
+        best = max(Q[next_state, a] for a in range(n_next_actions))
+        greedy = Q[next_state, next_action] == best
+        future = Q[next_state, next_action] if sarsa_target else best
+        target = reward if terminated else reward + gamma * future
+        delta = target - Q[state, action]
+        for s in range(Q.shape[0]):
+            for a in range(Q.shape[1]):
+                if decay and not mark_then_decay:
+                    trace[s, a] *= gamma * lam
+        trace[state, action] = 1.0 if kind == 1 else trace[state, action] + 1.0
+        if mark_then_decay:
+            trace *= gamma * lam
+        for s in range(Q.shape[0]):
+            for a in range(Q.shape[1]):
+                Q[s, a] += alpha * delta * trace[s, a]
+        if cut and not greedy:
+            trace[:, :] = 0.0
+        return target, delta
+
+    return rule
+
+
+# ---------------------------------------------------------------- Rescorla-Wagner
+def rw_right(V, present, us, alpha, lambda_max):
+    prediction = 0.0
+    for i in range(len(V)):
+        prediction += V[i] * present[i]
+    delta = lambda_max * us - prediction
+    for i in range(len(V)):
+        if present[i]:
+            V[i] += alpha[i] * delta
+    return prediction, delta
+
+
+def rw_moves_absent_cs(V, present, us, alpha, lambda_max):
+    prediction = float(np.dot(V, present))
+    delta = lambda_max * us - prediction
+    V += alpha * delta
+    return prediction, delta
+
+
+def rw_own_errors(V, present, us, alpha, lambda_max):
+    prediction = float(np.dot(V, present))
+    for i in range(len(V)):
+        if present[i]:
+            V[i] += alpha[i] * (lambda_max * us - V[i])
+    return prediction, lambda_max * us - prediction
+
+
+RIGHT = {
+    "td0_update": td0_right,
+    "sarsa_update": sarsa_right,
+    "q_learning_update": q_right,
+    "watkins_q_lambda_update": watkins(),
+    "rescorla_wagner_update": rw_right,
+}
+WRONG = [
+    ("td0_update", td0_bootstraps_on_terminal, "nothing to bootstrap on"),
+    ("td0_update", td0_forgets_gamma, "discount the next state's value"),
+    ("td0_update", td0_on_a_copy, IN_PLACE),
+    ("td0_update", td0_backwards_error, "target - U(s), not U(s) - target"),
+    ("td0_update", td0_returns_swapped, "return (target, delta)"),
+    ("sarsa_update", sarsa_with_max, "that is Q-learning's target"),
+    ("q_learning_update", q_with_the_taken_action, "you bootstrapped on one action"),
+    ("q_learning_update", q_max_over_every_column, "over the actions s' has"),
+    ("watkins_q_lambda_update", watkins(cut=False), "set every trace to 0"),
+    ("watkins_q_lambda_update", watkins(sarsa_target=True), "as SARSA(lambda) does"),
+    ("watkins_q_lambda_update", watkins(mark_then_decay=True), "first, then mark"),
+    ("watkins_q_lambda_update", watkins(decay=False), "multiply the traces by it"),
+    ("rescorla_wagner_update", rw_moves_absent_cs, "only the CSs present"),
+    ("rescorla_wagner_update", rw_own_errors, "the error is shared"),
+]
+
+
+def test_every_exercise_has_a_right_version_here():
+    assert set(RIGHT) == set(EXERCISES)
+
+
+@pytest.mark.parametrize("name", sorted(RIGHT))
+def test_a_right_rule_passes(name):
+    report = check_rule(RIGHT[name], name)
+    assert report and report.status == "passed", report.text
+    assert "correct" in report.text and f"{len(EXERCISES[name].cases)} cases" in report.text
+
+
+@pytest.mark.parametrize(
+    ("name", "fn", "hint"), WRONG, ids=[f.__name__ + "-" + h[:12] for _, f, h in WRONG]
+)
+def test_a_wrong_rule_gets_its_hint(name, fn, hint):
+    report = check_rule(fn, name)
+    assert not report and report.status == "wrong"
+    assert hint in report.hint, report.text
+    assert "expected:" in report.text and "yours:" in report.text and "inputs:" in report.text
+
+
+def test_the_worked_episode_catches_what_the_cases_miss():
+    def td0_only_right_on_small_tables(U, state, reward, next_state, terminated, alpha, gamma):
+        if len(U) > 3:  # the hand-made cases have 3 states, the 4x3 world 12
+            U[state] += 1.0
+            return 0.0, 0.0
+        return td0_right(U, state, reward, next_state, terminated, alpha, gamma)
+
+    report = check_rule(td0_only_right_on_small_tables, "td0_update")
+    assert not report and report.case == "the post's worked episode"
+
+
+def test_a_stub_is_not_written_yet_not_a_traceback():
+    report = check_rule(td0_stub, "td0_update")
+    assert not report and report.status == "not written yet"
+    assert "not written yet" in report.text and "Traceback" not in report.text
+    assert check_rule(None, "sarsa_update").status == "not written yet"
+
+
+def test_bad_signatures_and_names_are_said_plainly():
+    def too_few(U, state, reward):
+        return 0.0, 0.0
+
+    report = check_rule(too_few, "td0_update")
+    assert "takes 7 parameters" in report.hint and "yours takes 3" in report.hint
+
+    def crashes(U, state, reward, next_state, terminated, alpha, gamma):
+        return U[state + 10], 0.0
+
+    assert "raised IndexError" in check_rule(crashes, "td0_update").hint
+    with pytest.raises(ValueError, match="name must be one of"):
+        check_rule(td0_right, "td1_update")
+
+
+def test_the_report_never_shows_tdlibs_code():
+    import inspect
+
+    from tdlib import rules
+
+    text = check_rule(td0_bootstraps_on_terminal, "td0_update").text
+    source = inspect.getsource(rules.td0_update)
+    assert "(1.0 - terminated)" in source and "(1.0 - terminated)" not in text
+    assert "U[state] += alpha * delta" not in text
