@@ -21,7 +21,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from tdlib import rules
-from tdlib.policies import max_value
+from tdlib.policies import epsilon_greedy_probability, max_value
 
 NOT_WRITTEN = "not written yet"
 IN_PLACE = (
@@ -423,6 +423,149 @@ def _rw_own_error(V, present, us, alpha, lambda_max):
     return prediction, delta
 
 
+# ---------------------------------------------------------------- traces and TD(lambda)
+def _trace_accumulates_always(trace, alpha, kind):
+    return trace + 1.0
+
+
+def _trace_sets_one_always(trace, alpha, kind):
+    return 1.0
+
+
+def _td_lambda_variant(
+    *, decay: bool = True, decay_after_mark: bool = False, all_states: bool = True
+):
+    def rule(U, trace, state, reward, next_state, terminated, alpha, gamma, lam, kind):
+        target = reward + gamma * (1.0 - terminated) * U[next_state]
+        delta = target - U[state]
+        factor = gamma * lam if decay else 1.0
+        if decay_after_mark:
+            trace[state] = rules.visited_trace(trace[state], alpha, kind)
+            trace *= factor
+        else:
+            trace *= factor
+            trace[state] = rules.visited_trace(trace[state], alpha, kind)
+        if all_states:
+            U += alpha * delta * trace
+        else:
+            U[state] += alpha * delta * trace[state]
+        return target, delta
+
+    return rule
+
+
+def _td_lambda_episode(fn):
+    from tdlib.prediction import episode_from_cells, learn_episode
+    from tdlib.worlds import cleaning_robot
+
+    env = cleaning_robot()
+    cells = [(1, 1), (1, 2), (1, 3), (1, 2), (1, 3), (2, 3), (3, 3), (4, 3)]
+    episode = episode_from_cells(env, cells)
+    kw = {"alpha": 0.1, "gamma": 0.9, "lam": 0.5, "algorithm": "td_lambda"}
+    expected, _ = learn_episode(np.zeros(env.n_states), episode, **kw)
+    got, _ = learn_episode(np.zeros(env.n_states), episode, rule=fn, **kw)
+    return {"U after": expected}, {"U after": got}, "the post's worked episode with lambda = 0.5"
+
+
+# ---------------------------------------------------------------- n-step return
+def _n_step_no_discount_bootstrap(rewards, gamma, bootstrap_value):
+    ret, discount = 0.0, 1.0
+    for r in rewards:
+        ret += discount * r
+        discount *= gamma
+    return ret + bootstrap_value
+
+
+def _n_step_undiscounted(rewards, gamma, bootstrap_value):
+    return float(np.sum(rewards)) + gamma ** len(rewards) * bootstrap_value
+
+
+def _n_step_one_too_many(rewards, gamma, bootstrap_value):
+    ret, discount = 0.0, gamma
+    for r in rewards:
+        ret += discount * r
+        discount *= gamma
+    return ret + discount * bootstrap_value
+
+
+# ---------------------------------------------------------------- Expected SARSA, epsilon-greedy
+def _expected_greedy_only(
+    Q, state, action, reward, next_state, terminated, alpha, gamma, epsilon, n_next_actions
+):
+    return rules.q_learning_update(
+        Q, state, action, reward, next_state, terminated, alpha, gamma, n_next_actions
+    )
+
+
+def _expected_uniform(
+    Q, state, action, reward, next_state, terminated, alpha, gamma, epsilon, n_next_actions
+):
+    mean = float(np.mean(Q[next_state, :n_next_actions]))
+    target = reward + gamma * (1.0 - terminated) * mean
+    delta = target - Q[state, action]
+    Q[state, action] += alpha * delta
+    return target, delta
+
+
+def _expected_all_columns(
+    Q, state, action, reward, next_state, terminated, alpha, gamma, epsilon, n_next_actions
+):
+    return rules.expected_sarsa_update(
+        Q, state, action, reward, next_state, terminated, alpha, gamma, epsilon, Q.shape[1]
+    )
+
+
+def _greedy_share_not_split(Q, state, action, n_actions, epsilon):
+    best = max_value(Q, state, n_actions)
+    return epsilon / n_actions + ((1.0 - epsilon) if Q[state, action] == best else 0.0)
+
+
+def _epsilon_over_others(Q, state, action, n_actions, epsilon):
+    best = max_value(Q, state, n_actions)
+    greedy = [a for a in range(n_actions) if Q[state, a] == best]
+    if action in greedy:
+        return (1.0 - epsilon) / len(greedy)
+    return epsilon / (n_actions - len(greedy))
+
+
+# ---------------------------------------------------------------- SARSA(lambda)
+def _sarsa_lambda_variant(
+    *, target_max: bool = False, decay: bool = True, decay_after_mark: bool = False
+):
+    def rule(
+        Q,
+        trace,
+        state,
+        action,
+        reward,
+        next_state,
+        next_action,
+        terminated,
+        alpha,
+        gamma,
+        lam,
+        kind,
+    ):
+        bootstrap = Q[next_state].max() if target_max else Q[next_state, next_action]
+        target = reward + gamma * (1.0 - terminated) * bootstrap
+        delta = target - Q[state, action]
+        factor = gamma * lam if decay else 1.0
+        if decay_after_mark:
+            trace[state, action] = rules.visited_trace(trace[state, action], alpha, kind)
+            trace *= factor
+        else:
+            trace *= factor
+            trace[state, action] = rules.visited_trace(trace[state, action], alpha, kind)
+        Q += alpha * delta * trace
+        return target, delta
+
+    return rule
+
+
+DECAY_FIRST = "decay every trace by gamma * lambda first, then mark the one just visited"
+NO_DECAY = "every trace fades by gamma * lambda each step: multiply the traces by it"
+
+
 EXERCISES: dict[str, Exercise] = {
     "td0_update": Exercise(
         "td0_update",
@@ -584,14 +727,8 @@ EXERCISES: dict[str, Exercise] = {
                 "Q(s', a') as SARSA(lambda) does",
                 _watkins_variant(target_max=False),
             ),
-            Mistake(
-                "decay every trace by gamma * lambda first, then mark the pair just visited",
-                _watkins_variant(decay_after_mark=True),
-            ),
-            Mistake(
-                "every trace fades by gamma * lambda each step: multiply the traces by it",
-                _watkins_variant(decay=False),
-            ),
+            Mistake(DECAY_FIRST, _watkins_variant(decay_after_mark=True)),
+            Mistake(NO_DECAY, _watkins_variant(decay=False)),
         ),
     ),
     "rescorla_wagner_update": Exercise(
@@ -628,5 +765,245 @@ EXERCISES: dict[str, Exercise] = {
             ),
         ),
         returns=("prediction", "delta"),
+    ),
+    "visited_trace": Exercise(
+        "visited_trace",
+        rules.visited_trace,
+        (
+            Case("an accumulating trace", (0.45, 0.1, rules.ACCUMULATING)),
+            Case("a replacing trace", (0.45, 0.1, rules.REPLACING)),
+            Case("a replacing trace above 1 cannot stay there", (1.6, 0.1, rules.REPLACING)),
+            Case("a dutch trace", (0.45, 0.1, rules.DUTCH)),
+        ),
+        (
+            Mistake(
+                "a replacing trace is set to 1 on a visit, whatever it was; an accumulating "
+                "one adds 1",
+                _trace_accumulates_always,
+            ),
+            Mistake(
+                "an accumulating trace adds 1 to what it was; only a replacing one is set to 1",
+                _trace_sets_one_always,
+            ),
+        ),
+        returns=("trace",),
+    ),
+    "td_lambda_update": Exercise(
+        "td_lambda_update",
+        rules.td_lambda_update,
+        (
+            Case(
+                "earlier states carry traces",
+                (
+                    np.array([0.0, 0.2, 0.5, 0.0]),
+                    np.array([0.5, 1.0, 0.0, 0.0]),
+                    2,
+                    -0.04,
+                    1,
+                    False,
+                    0.1,
+                    0.9,
+                    0.8,
+                    rules.ACCUMULATING,
+                ),
+            ),
+            Case(
+                "a state visited again (accumulating: its trace adds 1)",
+                (
+                    np.array([0.0, 0.2, 0.5, 0.0]),
+                    np.array([0.5, 1.0, 0.0, 0.0]),
+                    1,
+                    -0.04,
+                    2,
+                    False,
+                    0.1,
+                    0.9,
+                    0.8,
+                    rules.ACCUMULATING,
+                ),
+            ),
+            Case(
+                "a state visited again (replacing: its trace is set to 1)",
+                (
+                    np.array([0.0, 0.2, 0.5, 0.0]),
+                    np.array([0.5, 1.0, 0.0, 0.0]),
+                    1,
+                    -0.04,
+                    2,
+                    False,
+                    0.1,
+                    0.9,
+                    0.8,
+                    rules.REPLACING,
+                ),
+            ),
+            Case(
+                "a transition into a terminal",
+                (
+                    np.array([0.0, 0.2, 0.5, 0.9]),
+                    np.array([0.5, 1.0, 0.0, 0.0]),
+                    2,
+                    1.0,
+                    3,
+                    True,
+                    0.1,
+                    0.9,
+                    0.8,
+                    rules.ACCUMULATING,
+                ),
+            ),
+        ),
+        (
+            Mistake(DECAY_FIRST, _td_lambda_variant(decay_after_mark=True)),
+            Mistake(NO_DECAY, _td_lambda_variant(decay=False)),
+            Mistake(
+                "one TD error moves every state in proportion to its trace, not only the one "
+                "just visited",
+                _td_lambda_variant(all_states=False),
+            ),
+        ),
+        _td_lambda_episode,
+    ),
+    "n_step_return": Exercise(
+        "n_step_return",
+        rules.n_step_return,
+        (
+            Case("three rewards, then the estimate", (np.array([-1.0, 0.0, 2.0]), 0.9, 0.5)),
+            Case("the episode ended: nothing to bootstrap", (np.array([1.0, 1.0]), 0.5, 0.0)),
+            Case("one reward (TD(0)'s target)", (np.array([-0.04]), 0.9, 0.3)),
+        ),
+        (
+            Mistake(
+                "the bootstrapped estimate comes n steps later: discount it by gamma^n",
+                _n_step_no_discount_bootstrap,
+            ),
+            Mistake("discount the k-th reward by gamma^(k-1)", _n_step_undiscounted),
+            Mistake(
+                "the first reward is not discounted: r_1 + gamma r_2 + ... + gamma^(n-1) r_n",
+                _n_step_one_too_many,
+            ),
+        ),
+        returns=("return",),
+    ),
+    "expected_sarsa_update": Exercise(
+        "expected_sarsa_update",
+        rules.expected_sarsa_update,
+        (
+            Case("an ordinary step", (_q_table(), 0, 0, -0.04, 1, False, 0.5, 0.9, 0.2, 4)),
+            Case(
+                "s' has only 3 of the 4 actions",
+                (_q_table(), 0, 1, -0.04, 2, False, 0.5, 0.9, 0.2, 3),
+            ),
+            Case(
+                "a tie for the best action in s'",
+                (_q_table(), 1, 0, 0.0, 2, False, 0.5, 0.9, 0.3, 2),
+            ),
+            Case(
+                "a transition into a terminal", (_q_table(), 1, 1, 1.0, 0, True, 0.5, 0.9, 0.2, 4)
+            ),
+        ),
+        (
+            Mistake(
+                "the expectation weights every action of s' by pi(a | s'): epsilon / n each "
+                "plus 1 - epsilon for the greedy one; the max alone is Q-learning's target",
+                _expected_greedy_only,
+            ),
+            Mistake(
+                "pi is epsilon-greedy, not uniform: the greedy action gets 1 - epsilon on top "
+                "of its epsilon / n",
+                _expected_uniform,
+            ),
+            Mistake(
+                "average over the actions s' has, 0 .. n_next_actions - 1", _expected_all_columns
+            ),
+        ),
+    ),
+    "epsilon_greedy_probability": Exercise(
+        "epsilon_greedy_probability",
+        epsilon_greedy_probability,
+        (
+            Case("the greedy action", (_q_table(), 1, 1, 4, 0.2)),
+            Case("a non-greedy action", (_q_table(), 1, 2, 4, 0.2)),
+            Case("two actions tied for the best", (_q_table(), 2, 0, 3, 0.3)),
+            Case("epsilon = 1: uniform", (_q_table(), 1, 1, 4, 1.0)),
+        ),
+        (
+            Mistake(
+                "the random choice can pick the greedy action too: every action gets "
+                "epsilon / n, the greedy one 1 - epsilon on top",
+                _epsilon_over_others,
+            ),
+            Mistake(
+                "actions tied for the best share the 1 - epsilon (the tie is broken at random)",
+                _greedy_share_not_split,
+            ),
+        ),
+        returns=("probability",),
+    ),
+    "sarsa_lambda_update": Exercise(
+        "sarsa_lambda_update",
+        rules.sarsa_lambda_update,
+        (
+            Case(
+                "earlier pairs carry traces",
+                (
+                    _q_table(),
+                    np.array([[0.5, 0, 0, 0], [0, 0, 0, 0], [0, 0.25, 0, 0]]),
+                    1,
+                    0,
+                    -0.04,
+                    0,
+                    1,
+                    False,
+                    0.5,
+                    0.9,
+                    0.8,
+                    rules.ACCUMULATING,
+                ),
+            ),
+            Case(
+                "a' is not the best action of s'",
+                (
+                    _q_table(),
+                    np.array([[0.5, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0.0]]),
+                    0,
+                    1,
+                    -0.04,
+                    1,
+                    2,
+                    False,
+                    0.5,
+                    0.9,
+                    0.8,
+                    rules.ACCUMULATING,
+                ),
+            ),
+            Case(
+                "a pair visited again, replacing traces",
+                (
+                    _q_table(),
+                    np.array([[0.5, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0.0]]),
+                    0,
+                    0,
+                    -0.04,
+                    1,
+                    1,
+                    False,
+                    0.5,
+                    0.9,
+                    0.8,
+                    rules.REPLACING,
+                ),
+            ),
+        ),
+        (
+            Mistake(
+                "SARSA(lambda) bootstraps on Q(s', a'), the action it will take; the max is "
+                "Watkins's Q(lambda)",
+                _sarsa_lambda_variant(target_max=True),
+            ),
+            Mistake(DECAY_FIRST, _sarsa_lambda_variant(decay_after_mark=True)),
+            Mistake(NO_DECAY, _sarsa_lambda_variant(decay=False)),
+        ),
     ),
 }

@@ -162,12 +162,142 @@ def rw_own_errors(V, present, us, alpha, lambda_max):
     return prediction, lambda_max * us - prediction
 
 
+# ---------------------------------------------------------------- traces, TD(lambda), n-step
+def trace_right(trace, alpha, kind):
+    if kind == 0:
+        return trace + 1.0
+    if kind == 1:
+        return 1.0
+    return (1.0 - alpha) * trace + 1.0
+
+
+def trace_always_adds(trace, alpha, kind):
+    return trace + 1.0 if kind != 2 else (1.0 - alpha) * trace + 1.0
+
+
+def td_lambda(mark_then_decay=False, decay=True, only_visited=False):
+    def rule(U, trace, state, reward, next_state, terminated, alpha, gamma, lam, kind):
+        target = reward + (0.0 if terminated else gamma * U[next_state])
+        delta = target - U[state]
+        if decay and not mark_then_decay:
+            for s in range(len(trace)):
+                trace[s] = gamma * lam * trace[s]
+        trace[state] = trace_right(trace[state], alpha, kind)
+        if mark_then_decay:
+            for s in range(len(trace)):
+                trace[s] = gamma * lam * trace[s]
+        for s in range(len(U)):
+            if not only_visited or s == state:
+                U[s] += alpha * delta * trace[s]
+        return target, delta
+
+    return rule
+
+
+def n_step_right(rewards, gamma, bootstrap_value):
+    total = 0.0
+    for k, r in enumerate(rewards):
+        total += gamma**k * r
+    return total + gamma ** len(rewards) * bootstrap_value
+
+
+def n_step_bootstrap_undiscounted(rewards, gamma, bootstrap_value):
+    total = 0.0
+    for k, r in enumerate(rewards):
+        total += gamma**k * r
+    return total + bootstrap_value
+
+
+def n_step_discounts_from_one(rewards, gamma, bootstrap_value):
+    total = 0.0
+    for k, r in enumerate(rewards, start=1):
+        total += gamma**k * r
+    return total + gamma ** (len(rewards) + 1) * bootstrap_value
+
+
+# ---------------------------------------------------------------- Expected SARSA, epsilon-greedy
+def probability_right(Q, state, action, n_actions, epsilon):
+    best = max(Q[state, a] for a in range(n_actions))
+    ties = sum(1 for a in range(n_actions) if Q[state, a] == best)
+    share = (1.0 - epsilon) / ties if Q[state, action] == best else 0.0
+    return epsilon / n_actions + share
+
+
+def probability_epsilon_for_the_rest(Q, state, action, n_actions, epsilon):
+    best = max(Q[state, a] for a in range(n_actions))
+    ties = sum(1 for a in range(n_actions) if Q[state, a] == best)
+    if Q[state, action] == best:
+        return (1.0 - epsilon) / ties
+    return epsilon / (n_actions - ties)
+
+
+def probability_no_tie_split(Q, state, action, n_actions, epsilon):
+    best = max(Q[state, a] for a in range(n_actions))
+    return epsilon / n_actions + (1.0 - epsilon if Q[state, action] == best else 0.0)
+
+
+def expected(weights="epsilon-greedy", columns="own"):
+    def rule(
+        Q, state, action, reward, next_state, terminated, alpha, gamma, epsilon, n_next_actions
+    ):
+        n = n_next_actions if columns == "own" else Q.shape[1]
+        if weights == "epsilon-greedy":
+            value = sum(
+                probability_right(Q, next_state, a, n, epsilon) * Q[next_state, a] for a in range(n)
+            )
+        elif weights == "uniform":
+            value = sum(Q[next_state, a] for a in range(n)) / n
+        else:
+            value = max(Q[next_state, a] for a in range(n))
+        target = reward + (0.0 if terminated else gamma * value)
+        delta = target - Q[state, action]
+        Q[state, action] += alpha * delta
+        return target, delta
+
+    return rule
+
+
+def sarsa_lambda(max_target=False, mark_then_decay=False, decay=True):
+    def rule(
+        Q,
+        trace,
+        state,
+        action,
+        reward,
+        next_state,
+        next_action,
+        terminated,
+        alpha,
+        gamma,
+        lam,
+        kind,
+    ):
+        future = Q[next_state].max() if max_target else Q[next_state, next_action]
+        target = reward + (0.0 if terminated else gamma * future)
+        delta = target - Q[state, action]
+        if decay and not mark_then_decay:
+            trace *= gamma * lam
+        trace[state, action] = trace_right(trace[state, action], alpha, kind)
+        if mark_then_decay:
+            trace *= gamma * lam
+        Q += alpha * delta * trace
+        return target, delta
+
+    return rule
+
+
 RIGHT = {
     "td0_update": td0_right,
     "sarsa_update": sarsa_right,
     "q_learning_update": q_right,
     "watkins_q_lambda_update": watkins(),
     "rescorla_wagner_update": rw_right,
+    "visited_trace": trace_right,
+    "td_lambda_update": td_lambda(),
+    "n_step_return": n_step_right,
+    "expected_sarsa_update": expected(),
+    "epsilon_greedy_probability": probability_right,
+    "sarsa_lambda_update": sarsa_lambda(),
 }
 WRONG = [
     ("td0_update", td0_bootstraps_on_terminal, "nothing to bootstrap on"),
@@ -184,6 +314,20 @@ WRONG = [
     ("watkins_q_lambda_update", watkins(decay=False), "multiply the traces by it"),
     ("rescorla_wagner_update", rw_moves_absent_cs, "only the CSs present"),
     ("rescorla_wagner_update", rw_own_errors, "the error is shared"),
+    ("visited_trace", trace_always_adds, "a replacing trace is set to 1"),
+    ("td_lambda_update", td_lambda(mark_then_decay=True), "first, then mark"),
+    ("td_lambda_update", td_lambda(decay=False), "multiply the traces by it"),
+    ("td_lambda_update", td_lambda(only_visited=True), "not only the one just visited"),
+    ("n_step_return", n_step_bootstrap_undiscounted, "discount it by gamma^n"),
+    ("n_step_return", n_step_discounts_from_one, "the first reward is not discounted"),
+    ("expected_sarsa_update", expected(weights="max"), "the max alone is Q-learning's"),
+    ("expected_sarsa_update", expected(weights="uniform"), "not uniform"),
+    ("expected_sarsa_update", expected(columns="all"), "0 .. n_next_actions - 1"),
+    ("epsilon_greedy_probability", probability_epsilon_for_the_rest, "can pick the greedy"),
+    ("epsilon_greedy_probability", probability_no_tie_split, "share the 1 - epsilon"),
+    ("sarsa_lambda_update", sarsa_lambda(max_target=True), "the max is Watkins"),
+    ("sarsa_lambda_update", sarsa_lambda(mark_then_decay=True), "first, then mark"),
+    ("sarsa_lambda_update", sarsa_lambda(decay=False), "multiply the traces by it"),
 ]
 
 
@@ -198,9 +342,7 @@ def test_a_right_rule_passes(name):
     assert "correct" in report.text and f"{len(EXERCISES[name].cases)} cases" in report.text
 
 
-@pytest.mark.parametrize(
-    ("name", "fn", "hint"), WRONG, ids=[f.__name__ + "-" + h[:12] for _, f, h in WRONG]
-)
+@pytest.mark.parametrize(("name", "fn", "hint"), WRONG, ids=[f"{n}-{h[:16]}" for n, _, h in WRONG])
 def test_a_wrong_rule_gets_its_hint(name, fn, hint):
     report = check_rule(fn, name)
     assert not report and report.status == "wrong"
