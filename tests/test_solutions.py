@@ -83,3 +83,41 @@ def test_every_solution_checks_its_answer(notebook):
     assert asserts and all(n > 0 for n in asserts.values()), asserts
     assert f"](../{notebook.name})" in nb.cells[0].source  # links back to the exercises
     assert title_of(nb) == "Solutions to " + title_of(nbformat.read(notebook, as_version=4))
+
+
+def stubs_of(nb) -> dict[str, tuple[list[str], str]]:
+    """The functions a notebook defines as exercises (their body raises
+    NotImplementedError): name -> (parameters, docstring)."""
+    import ast
+
+    found = {}
+    for cell in nb.cells:
+        if cell.cell_type != "code" or "NotImplementedError" not in cell.source:
+            continue
+        for node in ast.walk(ast.parse(cell.source)):
+            if isinstance(node, ast.FunctionDef):
+                found[node.name] = ([a.arg for a in node.args.args], ast.get_docstring(node))
+    return found
+
+
+def functions_of(nb) -> dict[str, tuple[list[str], str]]:
+    import ast
+
+    found = {}
+    for cell in nb.cells:
+        if cell.cell_type != "code" or cell.source.startswith("%"):
+            continue
+        for node in ast.walk(ast.parse(cell.source)):
+            if isinstance(node, ast.FunctionDef):
+                found[node.name] = ([a.arg for a in node.args.args], ast.get_docstring(node))
+    return found
+
+
+@pytest.mark.parametrize("notebook", NOTEBOOKS, ids=lambda p: p.stem)
+def test_each_stub_is_written_out_in_the_solutions_with_the_same_signature(notebook):
+    stubs = stubs_of(nbformat.read(notebook, as_version=4))
+    solved = functions_of(nbformat.read(solution_path(notebook), as_version=4))
+    for name, (parameters, doc) in stubs.items():
+        assert name in solved, f"{notebook.stem}: the solutions do not write {name}"
+        assert solved[name] == (parameters, doc), f"{name} drifted from its solution"
+    assert not stubs_of(nbformat.read(solution_path(notebook), as_version=4))
