@@ -59,7 +59,7 @@ def _check_saliences(alpha, n_cs: int) -> np.ndarray:
     return saliences
 
 
-def rescorla_wagner(stimuli, us, alpha, lambda_max: float = 1.0) -> np.ndarray:
+def rescorla_wagner(stimuli, us, alpha, lambda_max: float = 1.0, *, rule=None) -> np.ndarray:
     """The Rescorla-Wagner model over a sequence of trials.
 
     Args:
@@ -67,6 +67,8 @@ def rescorla_wagner(stimuli, us, alpha, lambda_max: float = 1.0) -> np.ndarray:
         us: the US on each trial (1 when it came, 0 when not), shape ``(trials,)``.
         alpha: the salience of the CSs: one number, or one per CS, each in (0, 1].
         lambda_max: the asymptote the US supports (lambda), a number >= 0.
+        rule: a learner's function with the signature of
+            ``tdlib.rules.rescorla_wagner_update``, used in its place.
 
     Returns:
         The associative strengths before the first trial and after every trial, shape
@@ -78,8 +80,9 @@ def rescorla_wagner(stimuli, us, alpha, lambda_max: float = 1.0) -> np.ndarray:
     lambda_max = check_in_range("lambda_max", lambda_max, 0.0, np.inf)
     V = np.zeros(stimuli.shape[1])
     strengths = np.zeros((stimuli.shape[0] + 1, stimuli.shape[1]))
+    update = rescorla_wagner_update if rule is None else rule
     for trial, (present, outcome) in enumerate(zip(stimuli, us, strict=True)):
-        rescorla_wagner_update(V, present, outcome, saliences, lambda_max)
+        update(V, present, outcome, saliences, lambda_max)
         strengths[trial + 1] = V
     return strengths
 

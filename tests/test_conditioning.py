@@ -120,3 +120,24 @@ def test_blocking_in_the_td_model():
 def test_bad_input_is_named(call, message):
     with pytest.raises(ValueError, match=message):
         call()
+
+
+def test_rescorla_wagner_runs_a_learners_rule_in_place_of_its_own():
+    stimuli, us = phases((30, (1, 0), 1.0), (30, (1, 1), 1.0))
+    seen = []
+
+    def mine(V, present, us, alpha, lambda_max):
+        seen.append(present.copy())
+        return rescorla_wagner_update(V, present, us, alpha, lambda_max)
+
+    np.testing.assert_array_equal(
+        rescorla_wagner(stimuli, us, 0.2, rule=mine), rescorla_wagner(stimuli, us, 0.2)
+    )
+    assert len(seen) == 60
+
+    def halved(V, present, us, alpha, lambda_max):
+        return rescorla_wagner_update(V, present, us, alpha / 2, lambda_max)
+
+    assert not np.array_equal(
+        rescorla_wagner(stimuli, us, 0.2, rule=halved), rescorla_wagner(stimuli, us, 0.2)
+    )

@@ -1,0 +1,244 @@
+# ruff: noqa: E501 - the long strings are notebook cells, which the notebooks wrap at 120
+"""Add a "write it yourself" exercise to a course notebook and its worked solution.
+
+    python tools/write_it_yourself.py 06
+
+For the notebook numbered NN (an entry of ``EXERCISES`` below) it appends to the
+notebook's exercise list an item asking the learner to write the rule, then three cells:
+the stub (the rule's signature, a docstring, ``raise NotImplementedError``), the check
+(``check_rule``'s report) and the learner's rule run in the engine beside tdlib's once
+the check passes. The solution notebook gets the same item quoted, the rule written, the
+check asserted and the two runs asserted identical, before its final check cell. Running
+it twice adds nothing the second time.
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+import textwrap
+from pathlib import Path
+
+import nbformat
+
+sys.path.insert(0, str(Path(__file__).parent))
+from notebook import clean, write  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent / "notebooks"
+
+# number -> (rule, stub name, parameters, docstring, body, exercise text, curve code)
+EXERCISES = {
+    "06": dict(
+        rule="sarsa_update",
+        name="my_sarsa_update",
+        params="Q, state, action, reward, next_state, next_action, terminated, alpha, gamma",
+        doc="""SARSA: move Q[state, action] a step alpha towards reward + gamma * Q[next_state, next_action],
+    the value of the action the agent will actually take next (nothing to bootstrap on after a
+    terminal).
+
+    Update Q in place and return (target, delta), delta = target - Q[state, action] before the update.""",
+        body="""target = reward + gamma * (1.0 - terminated) * Q[next_state, next_action]
+delta = target - Q[state, action]
+Q[state, action] += alpha * delta
+return target, delta""",
+        text="""Write SARSA's update yourself: fill in `my_sarsa_update` below, with exactly the
+   signature of `tdlib.rules.sarsa_update`, and run the check under it until it says correct.
+   Then the cell after it runs your rule in the engine (20 runs of 2000 episodes,
+   $\\alpha = 0.1$, $\\epsilon = 0.1$) and draws its learning curve on top of tdlib's.""",
+        algorithm="sarsa",
+        run="episodes=2000, runs=20, seed=SEED, alpha=0.1, gamma=0.9, epsilon=0.1, exploring_starts=True",
+    ),
+    "08": dict(
+        rule="q_learning_update",
+        name="my_q_learning_update",
+        params="Q, state, action, reward, next_state, terminated, alpha, gamma, n_next_actions",
+        doc="""Q-learning: move Q[state, action] a step alpha towards reward + gamma * max_a Q[next_state, a],
+    the max over the n_next_actions actions of next_state, whatever is taken next (nothing to
+    bootstrap on after a terminal).
+
+    Update Q in place and return (target, delta), delta = target - Q[state, action] before the update.""",
+        body="""best = Q[next_state, 0]
+for a in range(1, n_next_actions):  # a loop, not np.max: it compiles to full speed
+    best = max(best, Q[next_state, a])
+target = reward + gamma * (1.0 - terminated) * best
+delta = target - Q[state, action]
+Q[state, action] += alpha * delta
+return target, delta""",
+        text="""Write Q-learning's update yourself: fill in `my_q_learning_update` below, with
+   exactly the signature of `tdlib.rules.q_learning_update`, and run the check under it until
+   it says correct (take the max with a loop over the `n_next_actions` actions: numpy calls
+   on arrays make the engine much slower). Then the cell after it runs your rule in the engine
+   (20 runs of 2000 episodes, $\\alpha = 0.1$, $\\epsilon = 0.1$) and draws its learning curve
+   on top of tdlib's.""",
+        algorithm="q_learning",
+        run="episodes=2000, runs=20, seed=SEED, alpha=0.1, gamma=0.9, epsilon=0.1, exploring_starts=True",
+    ),
+    "12": dict(
+        rule="rescorla_wagner_update",
+        name="my_rescorla_wagner_update",
+        params="V, present, us, alpha, lambda_max",
+        doc="""Rescorla-Wagner: every present CS i moves by alpha[i] * (lambda_max * us - the summed V
+    of the present CSs); absent ones keep their strength.
+
+    V, present and alpha have one entry per CS. Update V in place and return
+    (prediction, delta): the summed V of the present CSs before the update, and the error.""",
+        body="""prediction = 0.0
+for i in range(len(V)):
+    prediction += V[i] * present[i]
+delta = lambda_max * us - prediction
+for i in range(len(V)):
+    V[i] += alpha[i] * present[i] * delta
+return prediction, delta""",
+        text="""Write the Rescorla-Wagner update yourself: fill in `my_rescorla_wagner_update` below,
+   with exactly the signature of `tdlib.rules.rescorla_wagner_update`, and run the check
+   under it until it says correct. Then the cell after it runs the blocking experiment with
+   your rule (`rescorla_wagner(..., rule=)`) and draws its strengths on top of tdlib's.""",
+        curve="""if report:
+    stimuli, us = phases((100, (1, 0), 1.0), (100, (1, 1), 1.0))
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    for label, rule, style in (("tdlib's", None, "-"), ("yours", my_rescorla_wagner_update, "--")):
+        V = rescorla_wagner(stimuli, us, ALPHA, rule=rule)
+        ax.plot(V[:, 0], style, label=f"A, {label}")
+        ax.plot(V[:, 1], style, label=f"B, {label}")
+    ax.set(xlabel="trial", ylabel="V", title="blocking with your rule and with tdlib's")
+    ax.legend()
+else:
+    print("Write my_rescorla_wagner_update above until its check says correct: its strengths "
+          "will appear here, on top of tdlib's.")""",
+        solved_curve="""stimuli, us = phases((100, (1, 0), 1.0), (100, (1, 1), 1.0))
+fig, ax = plt.subplots(figsize=(8, 3.5))
+strengths = {}
+for label, rule, style in (("tdlib's", None, "-"), ("yours", my_rescorla_wagner_update, "--")):
+    strengths[label] = rescorla_wagner(stimuli, us, ALPHA, rule=rule)
+    ax.plot(strengths[label][:, 0], style, label=f"A, {label}")
+    ax.plot(strengths[label][:, 1], style, label=f"B, {label}")
+ax.set(xlabel="trial", ylabel="V", title="blocking with your rule and with tdlib's")
+ax.legend()
+assert np.array_equal(strengths["yours"], strengths["tdlib's"])
+print(f"identical over all {len(stimuli)} trials")""",
+        imports=(
+            "from tdlib.exercises import check_rule",
+            "import matplotlib.pyplot as plt",
+            "import numpy as np",
+            "from tdlib.conditioning import phases, rescorla_wagner",
+        ),
+    ),
+}
+
+CURVE = """if report:
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for label, rule in (("tdlib's {rule}", None), ("your {name}", {name})):
+        returns = run("{algorithm}", env, rule=rule, {run}, progress=False).returns
+        smooth = np.array([np.convolve(r, np.ones(50) / 50, mode="valid") for r in returns])
+        plot_mean_band(ax, np.arange(50, returns.shape[1] + 1), smooth, label=label)
+    ax.set(xlabel="episodes", ylabel="return per episode (50-episode mean)", title="{algorithm}: your rule and tdlib's")
+    ax.legend()
+else:
+    print("Write {name} above until its check says correct: its learning curve will appear "
+          "here, on top of tdlib's.")"""
+
+SOLVED_CURVE = """results = {{}}
+fig, ax = plt.subplots(figsize=(8, 4))
+for label, rule in (("tdlib's {rule}", None), ("your {name}", {name})):
+    results[label] = run("{algorithm}", env, rule=rule, {run_solved}, progress=False)
+    returns = results[label].returns
+    smooth = np.array([np.convolve(r, np.ones(50) / 50, mode="valid") for r in returns])
+    plot_mean_band(ax, np.arange(50, returns.shape[1] + 1), smooth, label=label)
+ax.set(xlabel="episodes", ylabel="return per episode (50-episode mean)", title="{algorithm}: your rule and tdlib's")
+ax.legend()
+mine, theirs = results["your {name}"], results["tdlib's {rule}"]
+assert np.array_equal(mine.values, theirs.values) and np.array_equal(mine.returns, theirs.returns)
+print(f"identical: Q and every return of {{mine.returns.shape[0]}} runs of {{mine.returns.shape[1]}} episodes")"""
+
+IMPORTS = (
+    "import matplotlib.pyplot as plt",
+    "import numpy as np",
+    "from tdlib.exercises import check_rule",
+    "from tdlib.experiments import run",
+    "from tdlib.plotting import plot_mean_band",
+)
+
+
+def stub(spec: dict, body: str) -> str:
+    """The function's source: signature, docstring and ``body``."""
+    head = f'def {spec["name"]}({spec["params"]}):\n    """{spec["doc"]}\n    """\n'
+    return head + textwrap.indent(body, "    ")
+
+
+def ensure_imports(cell, imports: tuple[str, ...] = IMPORTS) -> None:
+    """Add the imports the new cells use to the notebook's first code cell, keeping its
+    import block in isort's order (plain imports, then from-imports; tdlib last)."""
+    lines = cell.source.splitlines()
+    magic = [x for x in lines if x.startswith("%")]
+    body = [x for x in lines if not x.startswith("%")]
+    end = next(
+        (i for i, x in enumerate(body) if x.strip() and not x.startswith(("import ", "from "))),
+        len(body),
+    )
+    block, rest = [x for x in body[:end] if x.strip()], body[end:]
+    modules: dict[str, set[str]] = {}
+    plain = set()
+    for line in [*block, *imports]:
+        if line.startswith("import "):
+            plain.add(line)
+        else:
+            module, names = line[len("from ") :].split(" import ", 1)
+            modules.setdefault(module, set()).update(n.strip() for n in names.split(","))
+    froms = {m: f"from {m} import {', '.join(sorted(n))}" for m, n in modules.items()}
+    third = sorted(plain) + [froms[m] for m in sorted(froms) if not m.startswith("tdlib")]
+    ours = [froms[m] for m in sorted(froms) if m.startswith("tdlib")]
+    while rest and not rest[0].strip():
+        rest = rest[1:]
+    cell.source = "\n".join([*magic, *third, "", *ours, *([""] + rest if rest else [])])
+
+
+def add(number: str) -> None:
+    spec = EXERCISES[number]
+    (path,) = ROOT.glob(f"{number}_*.ipynb")
+    solutions = ROOT / "solutions" / f"{path.stem}_solutions.ipynb"
+    nb, sol = nbformat.read(path, 4), nbformat.read(solutions, 4)
+    if any(spec["name"] in c.source for c in nb.cells):
+        return
+    (exercises,) = [c for c in nb.cells if c.cell_type == "markdown" and "## Exercises" in c.source]
+    k = len(re.findall(r"^\d+\. ", exercises.source.split("## Exercises", 1)[1], flags=re.M))
+    item = f"{k + 1}. {spec['text']}"
+    exercises.source = exercises.source.rstrip() + "\n" + item
+    fmt = {**spec, "run_solved": spec.get("run", "").replace("seed=SEED", "seed=0")}
+    at = nb.cells.index(exercises) + 1
+    nb.cells[at:at] = [
+        nbformat.v4.new_code_cell(
+            stub(spec, f"raise NotImplementedError  # exercise {k + 1}: your rule here")
+        ),
+        nbformat.v4.new_code_cell(f'report = check_rule({spec["name"]}, "{spec["rule"]}")\nreport'),
+        nbformat.v4.new_code_cell(spec["curve"] if "curve" in spec else CURVE.format(**fmt)),
+    ]
+    imports = spec.get("imports", IMPORTS)
+    ensure_imports(next(c for c in nb.cells if c.cell_type == "code"), imports)
+    first, *rest = spec["text"].splitlines()
+    quoted = "\n".join(["> " + first, *("> " + line.strip() for line in rest)])
+    checks = [i for i, c in enumerate(sol.cells) if c.source.startswith("# NBVAL_CHECK_OUTPUT")]
+    at = checks[-1] if checks else len(sol.cells)
+    sol.cells[at:at] = [
+        nbformat.v4.new_markdown_cell(
+            f"## Exercise {k + 1}: write {spec['rule']} yourself\n\n{quoted}"
+        ),
+        nbformat.v4.new_code_cell(stub(spec, spec["body"])),
+        nbformat.v4.new_code_cell(
+            f'report = check_rule({spec["name"]}, "{spec["rule"]}")\nprint(report)\nassert report'
+        ),
+        nbformat.v4.new_code_cell(
+            spec["solved_curve"] if "solved_curve" in spec else SOLVED_CURVE.format(**fmt)
+        ),
+        nbformat.v4.new_markdown_cell(
+            "The two curves are one: the engine ran the function in place of its own, compiled,"
+            " and every value of every run agrees to the last bit."
+        ),
+    ]
+    ensure_imports(next(c for c in sol.cells if c.cell_type == "code"), imports)
+    write(clean(nb), path)
+    write(clean(sol), solutions)
+
+
+if __name__ == "__main__":
+    for number in sys.argv[1:]:
+        add(number)
