@@ -123,30 +123,202 @@ print(f"identical over all {len(stimuli)} trials")""",
             "from tdlib.conditioning import phases, rescorla_wagner",
         ),
     ),
+    "04": dict(
+        rule="td_lambda_update",
+        name="my_td_lambda_update",
+        params="U, trace, state, reward, next_state, terminated, alpha, gamma, lam, kind",
+        doc="""TD(lambda), backward view: compute the TD error of this step, decay every state's trace
+    by gamma * lam, then mark the visited state (kind 0, accumulating: add 1; kind 1,
+    replacing: set to 1; kind 2, dutch: (1 - alpha) * trace + 1), and move every state by
+    alpha * delta * trace.
+
+    Update U and trace in place and return (target, delta).""",
+        body="""target = reward + gamma * (1.0 - terminated) * U[next_state]
+delta = target - U[state]
+for s in range(len(trace)):
+    trace[s] *= gamma * lam
+if kind == 0:
+    trace[state] += 1.0
+elif kind == 1:
+    trace[state] = 1.0
+else:
+    trace[state] = (1.0 - alpha) * trace[state] + 1.0
+for s in range(len(U)):
+    U[s] += alpha * delta * trace[s]
+return target, delta""",
+        text="""Write TD(lambda)'s update over all states yourself: fill in `my_td_lambda_update`
+   below, with exactly the signature of `tdlib.rules.td_lambda_update`, and run the check
+   under it until it says correct. Then the cell after it runs your rule in the engine
+   (20 runs of 2000 episodes, lambda = 0.8, gamma = 0.999) and draws its error curve on top of
+   tdlib's.""",
+        curve="""if report:
+    policy = optimal_policy(env)
+    exact = dp.policy_evaluation(env, policy, FULL_GAMMA, convention="td")
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for label, rule in (("tdlib's td_lambda_update", None), ("your my_td_lambda_update", my_td_lambda_update)):
+        result = run("td_lambda", env, rule=rule, lam=0.8, episodes=2000, runs=20, seed=SEED, alpha=ALPHA,
+                     gamma=FULL_GAMMA, policy=policy, exploring_starts=True, record_every=20, progress=False)
+        plot_mean_band(ax, result.record_episodes, rms_error(result, exact), label=label)
+    ax.set(xlabel="episodes", ylabel="RMS error against the exact values", title="TD(lambda): your rule and tdlib's")
+    ax.legend()
+else:
+    print("Write my_td_lambda_update above until its check says correct: its error curve will "
+          "appear here, on top of tdlib's.")""",
+        solved_curve="""fig, ax = plt.subplots(figsize=(8, 4))
+compared = {}
+for label, rule in (("tdlib's td_lambda_update", None), ("your my_td_lambda_update", my_td_lambda_update)):
+    compared[label] = run("td_lambda", env, rule=rule, lam=0.8, episodes=2000, runs=20, seed=0, alpha=ALPHA,
+                         gamma=FULL_GAMMA, policy=policy, exploring_starts=True, record_every=20, progress=False)
+    plot_mean_band(ax, compared[label].record_episodes, rms_error(compared[label], exact), label=label)
+ax.set(xlabel="episodes", ylabel="RMS error against the exact values", title="TD(lambda): your rule and tdlib's")
+ax.legend()
+mine, theirs = compared["your my_td_lambda_update"], compared["tdlib's td_lambda_update"]
+assert np.array_equal(mine.history, theirs.history)
+print(f"identical over {mine.history.shape[0]} runs and {mine.history.shape[1]} records")""",
+        imports=(
+            "import matplotlib.pyplot as plt",
+            "import numpy as np",
+            "from tdlib import dp",
+            "from tdlib.exercises import check_rule",
+            "from tdlib.experiments import rms_error, run",
+            "from tdlib.plotting import plot_mean_band",
+            "from tdlib.policies import optimal_policy",
+        ),
+    ),
+    "09": dict(
+        rule="expected_sarsa_update",
+        name="my_expected_sarsa_update",
+        params="Q, state, action, reward, next_state, terminated, alpha, gamma, epsilon, n_next_actions",
+        doc="""Expected SARSA: move Q[state, action] a step alpha towards reward + gamma * the expected
+    Q[next_state, a] under the epsilon-greedy policy over the n_next_actions actions of
+    next_state (epsilon / n each, plus 1 - epsilon shared by the actions tied for the best);
+    nothing to bootstrap on after a terminal.
+
+    Update Q in place and return (target, delta).""",
+        body="""best = Q[next_state, 0]
+for a in range(1, n_next_actions):
+    best = max(best, Q[next_state, a])
+ties = 0
+for a in range(n_next_actions):
+    if Q[next_state, a] == best:
+        ties += 1
+expected = 0.0
+for a in range(n_next_actions):
+    pi = epsilon / n_next_actions + ((1.0 - epsilon) / ties if Q[next_state, a] == best else 0.0)
+    expected += pi * Q[next_state, a]
+target = reward + gamma * (1.0 - terminated) * expected
+delta = target - Q[state, action]
+Q[state, action] += alpha * delta
+return target, delta""",
+        text="""Write the Expected SARSA update yourself: fill in `my_expected_sarsa_update` below,
+   with exactly the signature of `tdlib.rules.expected_sarsa_update`, and run the check under
+   it until it says correct. Then the cell after it runs your rule on the cliff (20 runs of
+   500 episodes) and draws its learning curve on top of tdlib's.""",
+        algorithm="expected_sarsa",
+        env="cliff",
+        run="episodes=500, runs=20, seed=SEED, alpha=0.5, gamma=1.0, epsilon=0.1",
+    ),
+    "11": dict(
+        rule="sarsa_lambda_update",
+        name="my_sarsa_lambda_update",
+        params="Q, trace, state, action, reward, next_state, next_action, terminated, alpha, gamma, lam, kind",
+        doc="""SARSA(lambda): SARSA's TD error, r + gamma * Q[next_state, next_action] - Q[state, action]
+    (nothing to bootstrap on after a terminal); decay every trace by gamma * lam, mark the pair
+    (state, action) (kind 0: add 1; kind 1: set to 1; kind 2: (1 - alpha) * trace + 1), and
+    move every pair by alpha * delta * trace.
+
+    Update Q and trace in place and return (target, delta).""",
+        body="""target = reward + gamma * (1.0 - terminated) * Q[next_state, next_action]
+delta = target - Q[state, action]
+for s in range(Q.shape[0]):
+    for a in range(Q.shape[1]):
+        trace[s, a] *= gamma * lam
+if kind == 0:
+    trace[state, action] += 1.0
+elif kind == 1:
+    trace[state, action] = 1.0
+else:
+    trace[state, action] = (1.0 - alpha) * trace[state, action] + 1.0
+for s in range(Q.shape[0]):
+    for a in range(Q.shape[1]):
+        Q[s, a] += alpha * delta * trace[s, a]
+return target, delta""",
+        text="""Write SARSA(lambda) yourself: fill in `my_sarsa_lambda_update` below, with exactly the
+   signature of `tdlib.rules.sarsa_lambda_update`, and run the check under it until it says
+   correct. Then the cell after it runs your rule on the cliff (20 runs of 500 episodes,
+   lambda = 0.9, alpha = 0.1) and draws its learning curve on top of tdlib's.""",
+        algorithm="sarsa_lambda",
+        env="cliff",
+        run="episodes=500, runs=20, seed=SEED, alpha=0.1, gamma=1.0, epsilon=0.1, lam=0.9",
+    ),
+    "11b": dict(
+        notebook="11",
+        rule="watkins_q_lambda_update",
+        name="my_watkins_q_lambda_update",
+        params="Q, trace, state, action, reward, next_state, next_action, terminated, alpha, gamma, lam, kind, n_next_actions",
+        doc="""Watkins's Q(lambda): Q-learning's TD error, r + gamma * max_a Q[next_state, a] over the
+    n_next_actions actions of next_state minus Q[state, action]; decay every trace by
+    gamma * lam, mark (state, action) as SARSA(lambda) does, move every pair by
+    alpha * delta * trace; then, if next_action is not greedy (its Q below the max, before
+    the update), set every trace to 0.
+
+    Update Q and trace in place and return (target, delta).""",
+        body="""best = Q[next_state, 0]
+for a in range(1, n_next_actions):
+    best = max(best, Q[next_state, a])
+exploratory = Q[next_state, next_action] < best
+target = reward + gamma * (1.0 - terminated) * best
+delta = target - Q[state, action]
+for s in range(Q.shape[0]):
+    for a in range(Q.shape[1]):
+        trace[s, a] *= gamma * lam
+if kind == 0:
+    trace[state, action] += 1.0
+elif kind == 1:
+    trace[state, action] = 1.0
+else:
+    trace[state, action] = (1.0 - alpha) * trace[state, action] + 1.0
+for s in range(Q.shape[0]):
+    for a in range(Q.shape[1]):
+        Q[s, a] += alpha * delta * trace[s, a]
+if exploratory:
+    for s in range(Q.shape[0]):
+        for a in range(Q.shape[1]):
+            trace[s, a] = 0.0
+return target, delta""",
+        text="""Write Watkins's Q(lambda) yourself, cut included: fill in `my_watkins_q_lambda_update`
+   below, with exactly the signature of `tdlib.rules.watkins_q_lambda_update`, and run the
+   check under it until it says correct. Then the cell after it runs your rule on the cliff
+   (20 runs of 500 episodes, lambda = 0.9, alpha = 0.1) and draws its learning curve on top of
+   tdlib's.""",
+        algorithm="watkins_q_lambda",
+        env="cliff",
+        run="episodes=500, runs=20, seed=SEED, alpha=0.1, gamma=1.0, epsilon=0.1, lam=0.9",
+    ),
 }
 
 CURVE = """if report:
     fig, ax = plt.subplots(figsize=(8, 4))
     for label, rule in (("tdlib's {rule}", None), ("your {name}", {name})):
-        returns = run("{algorithm}", env, rule=rule, {run}, progress=False).returns
-        smooth = np.array([np.convolve(r, np.ones(50) / 50, mode="valid") for r in returns])
-        plot_mean_band(ax, np.arange(50, returns.shape[1] + 1), smooth, label=label)
+        learned = run("{algorithm}", {env}, rule=rule, {run}, progress=False).returns
+        smoothed = np.array([np.convolve(r, np.ones(50) / 50, mode="valid") for r in learned])
+        plot_mean_band(ax, np.arange(50, learned.shape[1] + 1), smoothed, label=label)
     ax.set(xlabel="episodes", ylabel="return per episode (50-episode mean)", title="{algorithm}: your rule and tdlib's")
     ax.legend()
 else:
     print("Write {name} above until its check says correct: its learning curve will appear "
           "here, on top of tdlib's.")"""
 
-SOLVED_CURVE = """results = {{}}
+SOLVED_CURVE = """compared = {{}}
 fig, ax = plt.subplots(figsize=(8, 4))
 for label, rule in (("tdlib's {rule}", None), ("your {name}", {name})):
-    results[label] = run("{algorithm}", env, rule=rule, {run_solved}, progress=False)
-    returns = results[label].returns
-    smooth = np.array([np.convolve(r, np.ones(50) / 50, mode="valid") for r in returns])
-    plot_mean_band(ax, np.arange(50, returns.shape[1] + 1), smooth, label=label)
+    compared[label] = run("{algorithm}", {env}, rule=rule, {run_solved}, progress=False)
+    learned = compared[label].returns
+    smoothed = np.array([np.convolve(r, np.ones(50) / 50, mode="valid") for r in learned])
+    plot_mean_band(ax, np.arange(50, learned.shape[1] + 1), smoothed, label=label)
 ax.set(xlabel="episodes", ylabel="return per episode (50-episode mean)", title="{algorithm}: your rule and tdlib's")
 ax.legend()
-mine, theirs = results["your {name}"], results["tdlib's {rule}"]
+mine, theirs = compared["your {name}"], compared["tdlib's {rule}"]
 assert np.array_equal(mine.values, theirs.values) and np.array_equal(mine.returns, theirs.returns)
 print(f"identical: Q and every return of {{mine.returns.shape[0]}} runs of {{mine.returns.shape[1]}} episodes")"""
 
@@ -194,7 +366,7 @@ def ensure_imports(cell, imports: tuple[str, ...] = IMPORTS) -> None:
 
 def add(number: str) -> None:
     spec = EXERCISES[number]
-    (path,) = ROOT.glob(f"{number}_*.ipynb")
+    (path,) = ROOT.glob(f"{spec.get('notebook', number)}_*.ipynb")
     solutions = ROOT / "solutions" / f"{path.stem}_solutions.ipynb"
     nb, sol = nbformat.read(path, 4), nbformat.read(solutions, 4)
     if any(spec["name"] in c.source for c in nb.cells):
@@ -203,9 +375,8 @@ def add(number: str) -> None:
     k = len(re.findall(r"^\d+\. ", exercises.source.split("## Exercises", 1)[1], flags=re.M))
     item = f"{k + 1}. {spec['text']}"
     exercises.source = exercises.source.rstrip() + "\n" + item
-    fmt = {**spec, "run_solved": spec.get("run", "").replace("seed=SEED", "seed=0")}
-    at = nb.cells.index(exercises) + 1
-    nb.cells[at:at] = [
+    fmt = {"env": "env", **spec, "run_solved": spec.get("run", "").replace("seed=SEED", "seed=0")}
+    nb.cells += [  # after the exercises and the cells of earlier write-it-yourself items
         nbformat.v4.new_code_cell(
             stub(spec, f"raise NotImplementedError  # exercise {k + 1}: your rule here")
         ),
