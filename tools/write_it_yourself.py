@@ -295,6 +295,113 @@ return target, delta""",
         env="cliff",
         run="episodes=500, runs=20, seed=SEED, alpha=0.1, gamma=1.0, epsilon=0.1, lam=0.9",
     ),
+    "03": dict(
+        rule="visited_trace",
+        name="my_visited_trace",
+        params="trace, alpha, kind",
+        doc="""The eligibility trace of the state just visited, from its value after this step's decay
+    by gamma * lambda: kind 0 (accumulating) adds 1, kind 1 (replacing) sets it to 1, kind 2
+    (dutch) gives (1 - alpha) * trace + 1.
+
+    Return the new trace (a number).""",
+        body="""if kind == 0:
+    return trace + 1.0
+if kind == 1:
+    return 1.0
+return (1.0 - alpha) * trace + 1.0""",
+        text="""Write the trace update yourself, for all three kinds: fill in `my_visited_trace`
+   below, with exactly the signature of `tdlib.rules.visited_trace`, and run the check under
+   it until it says correct. Then the cell after it follows the trace of (1, 2) through the
+   post's episode with your function and draws it on top of tdlib's, for each kind.""",
+        curve='''def trace_with(mark, kind, gamma=GAMMA, lam=LAM):
+    """The trace of WATCHED after each step of the post's episode, marked by ``mark``."""
+    watched, e, traces = env.to_state(WATCHED), 0.0, []
+    for state in episode.states[:-1]:
+        e *= gamma * lam
+        if state == watched:
+            e = mark(e, ALPHA, kind)
+        traces.append(e)
+    return np.array(traces)
+
+
+if report:
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    for kind, name in enumerate(("accumulating", "replacing", "dutch")):
+        ax.plot(trace_with(visited_trace, kind), "-", color=f"C{kind}", label=f"{name}, tdlib's")
+        ax.plot(trace_with(my_visited_trace, kind), "o", color=f"C{kind}", label=f"{name}, yours")
+    ax.set(xlabel="step of the episode", ylabel=f"trace of {WATCHED}", title="your traces on tdlib's")
+    ax.legend(fontsize=8)
+else:
+    print("Write my_visited_trace above until its check says correct: its traces will appear "
+          "here, on top of tdlib's.")''',
+        solved_curve='''def trace_with(mark, kind, gamma=1.0, lam=0.5, cell=(1, 2)):
+    """The trace of ``cell`` after each step of the post's episode, marked by ``mark``
+    (notebook 03's gamma * lambda = 0.5)."""
+    watched, e, traces = env.to_state(cell), 0.0, []
+    for state in episode.states[:-1]:
+        e *= gamma * lam
+        if state == watched:
+            e = mark(e, ALPHA, kind)
+        traces.append(e)
+    return np.array(traces)
+
+
+for kind in range(3):
+    assert np.array_equal(trace_with(visited_trace, kind), trace_with(my_visited_trace, kind))
+print("accumulating:", trace_with(my_visited_trace, 0).round(4).tolist())
+assert trace_with(my_visited_trace, 0)[:4].round(4).tolist() == [0.0, 1.0, 0.5, 1.25]  # the post's''',
+        imports=(
+            "import matplotlib.pyplot as plt",
+            "import numpy as np",
+            "from tdlib.exercises import check_rule",
+            "from tdlib.rules import visited_trace",
+        ),
+    ),
+    "07": dict(
+        rule="epsilon_greedy_probability",
+        name="my_epsilon_greedy_probability",
+        params="Q, state, action, n_actions, epsilon",
+        doc="""pi(action | state) of the epsilon-greedy policy on Q over the actions 0 .. n_actions - 1:
+    epsilon / n_actions for every action, plus (1 - epsilon) / k for each of the k actions
+    tied for the largest Q[state, a].
+
+    Return the probability (a number).""",
+        body="""best = Q[state, 0]
+for a in range(1, n_actions):
+    best = max(best, Q[state, a])
+ties = 0
+for a in range(n_actions):
+    if Q[state, a] == best:
+        ties += 1
+greedy_share = (1.0 - epsilon) / ties if Q[state, action] == best else 0.0
+return epsilon / n_actions + greedy_share""",
+        text="""Write the epsilon-greedy probabilities yourself: fill in
+   `my_epsilon_greedy_probability` below, with exactly the signature of
+   `tdlib.policies.epsilon_greedy_probability`, and run the check under it until it says
+   correct. Then the cell after it draws your probabilities for `EXAMPLE_Q` on top of tdlib's.""",
+        curve="""if report:
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    for i, epsilon in enumerate((0.1, 0.5)):
+        theirs = epsilon_greedy_probabilities(EXAMPLE_Q, 0, epsilon)
+        mine = [my_epsilon_greedy_probability(EXAMPLE_Q, 0, a, 4, epsilon) for a in range(4)]
+        ax.bar(np.arange(4) + 0.4 * i - 0.2, theirs, width=0.4, alpha=0.4, color=f"C{i}", label=f"tdlib's, epsilon {epsilon}")
+        ax.plot(np.arange(4) + 0.4 * i - 0.2, mine, "o", color=f"C{i}", label=f"yours, epsilon {epsilon}")
+    ax.set(xticks=range(4), xticklabels=ACTION_NAMES, ylabel="probability", title="your epsilon-greedy probabilities on tdlib's")
+    ax.legend(fontsize=8)
+else:
+    print("Write my_epsilon_greedy_probability above until its check says correct: its "
+          "probabilities will appear here, on top of tdlib's.")""",
+        solved_curve="""for epsilon in (0.0, 0.1, 0.5, 1.0):
+    mine = [my_epsilon_greedy_probability(EXAMPLE_Q, 0, a, 4, epsilon) for a in range(4)]
+    assert np.allclose(mine, epsilon_greedy_probabilities(EXAMPLE_Q, 0, epsilon), rtol=0, atol=1e-15)
+    assert abs(sum(mine) - 1.0) < 1e-12
+print("epsilon = 0.1:", np.round([my_epsilon_greedy_probability(EXAMPLE_Q, 0, a, 4, 0.1) for a in range(4)], 3).tolist())""",
+        imports=(
+            "import numpy as np",
+            "from tdlib.exercises import check_rule",
+            "from tdlib.policies import epsilon_greedy_probabilities",
+        ),
+    ),
 }
 
 CURVE = """if report:
