@@ -1007,3 +1007,150 @@ EXERCISES: dict[str, Exercise] = {
         ),
     ),
 }
+
+
+# ---------------------------------------------------------------- answers checked on the spot
+class Answer(NamedTuple):
+    """A numeric exercise: its question, the course's own computation of the answer, how
+    close an answer must be, two hints for wrong tries, and what the solution says."""
+
+    question: str
+    compute: Callable[[], float]
+    tolerance: float
+    hints: tuple[str, str]
+    explanation: str
+
+
+@dataclass
+class Feedback:
+    """What ``check_answer`` says: ``right`` and a text that never gives the value away."""
+
+    exercise: str
+    right: bool
+    text: str
+
+    def __bool__(self) -> bool:
+        return self.right
+
+    def __str__(self) -> str:
+        return self.text
+
+    def _repr_markdown_(self) -> str:
+        return ("✅ " if self.right else "❌ ") + self.text
+
+
+_TRIES: dict[str, int] = {}
+
+
+def _extinction_trials(alpha: float) -> float:
+    from tdlib.conditioning import phases, rescorla_wagner
+
+    V = rescorla_wagner(*phases((50, (1,), 1.0), (60, (1,), 0.0)), alpha)[:, 0]
+    return float(np.argmax(V[50:] < V[50] / 2))
+
+
+def _onset_strength(isi: int, gamma: float) -> float:
+    from tdlib.conditioning import single_cs, td_model
+
+    trials = (np.ones((400, 1)), np.ones(400))
+    return float(
+        td_model(*trials, single_cs(isi), alpha=0.1, gamma=gamma, lam=0.9).onset_strength()[-1]
+    )
+
+
+def _half_weight_steps(lam: float) -> float:
+    n, weight = 0, 0.0
+    while weight < 0.5:
+        n += 1
+        weight += (1 - lam) * lam ** (n - 1)
+    return float(n)
+
+
+def _batch_value_of_a(algorithm: str) -> float:
+    from tdlib.prediction import Episode, learn_batch
+
+    episodes = [Episode(np.array([0, 1, 2]), np.array([0.0, 0.0]), None, True)]
+    episodes += [Episode(np.array([1, 2]), np.array([r]), None, True) for r in [1.0] * 6 + [0.0]]
+    return float(learn_batch(np.zeros(3), episodes, alpha=0.01, gamma=1.0, algorithm=algorithm)[0])
+
+
+ANSWERS: dict[str, Answer] = {
+    "12.1": Answer(
+        "After 50 acquisition trials with alpha = 0.2, after how many extinction trials is "
+        "V below half of what it had learned?",
+        lambda: _extinction_trials(0.2),
+        0.0,
+        (
+            "In extinction the error is 0 - V, so each trial multiplies V by 1 - alpha.",
+            "You want the smallest n with (1 - 0.2)^n below 1/2: take logarithms.",
+        ),
+        "V is multiplied by 0.8 per extinction trial; 0.8^3 = 0.512, 0.8^4 = 0.41: 4 trials.",
+    ),
+    "12.2": Answer(
+        "What strength at onset does a CS with an ISI of 4 earn in the TD model with gamma = 0.8?",
+        lambda: _onset_strength(4, 0.8),
+        0.005,
+        (
+            "The US arrives as the reward of the step into its time: a prediction made k steps "
+            "before the US discounts it k - 1 times.",
+            "The onset is 4 steps before the US: gamma to the power 3.",
+        ),
+        "0.8^3 = 0.512: the onset is 4 steps before the US, whose reward is discounted 3 times.",
+    ),
+    "10.1": Answer(
+        "For lambda = 0.9, within how many steps does half of the lambda-return's weight lie?",
+        lambda: _half_weight_steps(0.9),
+        0.0,
+        (
+            "The first n weights, (1 - lambda)(1 + lambda + ... + lambda^(n-1)), sum to "
+            "1 - lambda^n.",
+            "Find the smallest n with 0.9^n at most 1/2.",
+        ),
+        "1 - 0.9^n reaches 1/2 at n = log 0.5 / log 0.9 = 6.6, so within 7 steps.",
+    ),
+    "05.1": Answer(
+        "In Example 6.4, what does batch TD(0) give for V(A)?",
+        lambda: _batch_value_of_a("td0"),
+        0.005,
+        (
+            "Batch TD converges to the values of the Markov model the episodes suggest.",
+            "In that model A always goes to B with reward 0: what is B worth?",
+        ),
+        "A always went to B with reward 0, and B's mean return is 6/8: V(A) = V(B) = 0.75.",
+    ),
+}
+
+
+def check_answer(exercise_id: str, value) -> Feedback:
+    """Check a numeric answer against the course's own computation of it.
+
+    A wrong try gets the exercise's first hint, later ones its second; the value itself is
+    never shown (``solution(exercise_id)`` shows it, when the learner asks).
+
+    Args:
+        exercise_id: an entry of ``ANSWERS`` (``"12.1"`` is exercise 1 of notebook 12).
+        value: the learner's number (None: not answered yet).
+    """
+    if exercise_id not in ANSWERS:
+        raise ValueError(f"exercise_id must be one of {sorted(ANSWERS)}, got {exercise_id!r}")
+    answer = ANSWERS[exercise_id]
+    if value is None:
+        return Feedback(exercise_id, False, "No answer yet: put your number in place of None.")
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        return Feedback(exercise_id, False, f"Answer with a number, not {value!r}.")
+    if abs(number - answer.compute()) <= answer.tolerance + 1e-12:
+        _TRIES.pop(exercise_id, None)
+        return Feedback(exercise_id, True, f"Right: {number:g}.")
+    tries = _TRIES[exercise_id] = _TRIES.get(exercise_id, 0) + 1
+    hint = answer.hints[0] if tries == 1 else answer.hints[1]
+    return Feedback(exercise_id, False, f"Not yet ({number:g}; try {tries}). Hint: {hint}")
+
+
+def solution(exercise_id: str) -> str:
+    """The answer to ``exercise_id`` and why, for a learner who asks."""
+    if exercise_id not in ANSWERS:
+        raise ValueError(f"exercise_id must be one of {sorted(ANSWERS)}, got {exercise_id!r}")
+    answer = ANSWERS[exercise_id]
+    return f"{answer.compute():g}. {answer.explanation}"

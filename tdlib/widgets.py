@@ -683,3 +683,45 @@ def _check_step_through(algorithm: object, family: str) -> None:
             f"algorithm must be one of {list(allowed)!r} (the {family} algorithms with a "
             f"step-through), got {algorithm!r}"
         )
+
+
+class MultipleChoice(widgets.VBox):
+    """A conceptual question with feedback for every choice, checked on the spot.
+
+    Args:
+        question: the question (HTML allowed).
+        choices: each answer a learner may pick -> what to tell them when they pick it.
+        correct: the right choice (one of ``choices``).
+
+    Attributes:
+        options: the radio buttons; check_button: checks the picked one; feedback: what it
+            said (HTML); right: whether the last check was right.
+    """
+
+    def __init__(self, question: str, choices: dict[str, str], correct: str) -> None:
+        if correct not in choices:
+            raise ValueError(
+                f"correct must be one of the choices {list(choices)!r}, got {correct!r}"
+            )
+        if len(choices) < 2:
+            raise ValueError("a multiple-choice question needs at least two choices")
+        self.choices, self.correct, self.right = dict(choices), correct, False
+        self.options = widgets.RadioButtons(
+            options=list(choices), value=None, layout=widgets.Layout(width="max-content")
+        )
+        self.check_button = widgets.Button(description="Check", icon="check")
+        self.feedback = widgets.HTML()
+        self.check_button.on_click(self._check)
+        super().__init__(
+            [widgets.HTML(f"<b>{question}</b>"), self.options, self.check_button, self.feedback]
+        )
+
+    def _check(self, _button=None) -> None:
+        picked = self.options.value
+        if picked is None:
+            self.right, text = False, "Pick an answer first."
+        else:
+            self.right = picked == self.correct
+            mark = "Right." if self.right else "Not quite."
+            text = f"{mark} {html.escape(self.choices[picked])}"
+        self.feedback.value = text

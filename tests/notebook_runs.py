@@ -34,7 +34,7 @@ FIND = """
 import html
 import ipywidgets
 from ipywidgets.widgets.widget import _instances
-from tdlib.widgets import ControlStepThrough, LivePlot, PredictionStepThrough
+from tdlib.widgets import ControlStepThrough, LivePlot, MultipleChoice, PredictionStepThrough
 shown = list(_instances.values())
 def first(kind, skip=0):
     return [w for w in shown if isinstance(w, kind)][skip]
@@ -108,6 +108,17 @@ PROBES = {
                 break
         cut = watkins.updates[watkins.k - 1]
         print("watkins cut after", clicks, "clicks; traces left:", cut.trace.any())
+        quiz = first(MultipleChoice)
+        quiz.options.value = quiz.correct
+        quiz.check_button.click()
+        print("quiz:", quiz.right, html.unescape(quiz.feedback.value))
+        """,
+    "09_cliff_walking.ipynb": """
+        quiz = first(MultipleChoice)
+        for choice in quiz.choices:
+            quiz.options.value = choice
+            quiz.check_button.click()
+            print("quiz:", quiz.right, html.unescape(quiz.feedback.value))
         """,
     "12_classical_conditioning.ipynb": """
         plot = first(LivePlot)

@@ -392,3 +392,49 @@ def test_the_report_never_shows_tdlibs_code():
     source = inspect.getsource(rules.td0_update)
     assert "(1.0 - terminated)" in source and "(1.0 - terminated)" not in text
     assert "U[state] += alpha * delta" not in text
+
+
+# ---------------------------------------------------------------- answers and choices
+def test_check_answer_hints_twice_and_never_gives_the_value_away():
+    from tdlib.exercises import ANSWERS, check_answer, solution
+
+    first = check_answer("12.1", 3)
+    second = check_answer("12.1", 5.0)
+    assert not first and not second
+    assert ANSWERS["12.1"].hints[0] in first.text and ANSWERS["12.1"].hints[1] in second.text
+    assert "4" not in first.text.replace("(3; try 1)", "") and "try 2" in second.text
+    assert check_answer("12.1", 4) and check_answer("12.1", "4").right
+    assert check_answer("12.1", None).text.startswith("No answer yet")
+    assert "number" in check_answer("12.1", "four").text
+    assert solution("12.1").startswith("4.")
+    with pytest.raises(ValueError, match="exercise_id must be one of"):
+        check_answer("99.9", 1)
+
+
+@pytest.mark.parametrize(
+    ("exercise_id", "measured"),
+    # what the worked solutions measure (and assert) for these exercises
+    [("12.1", 4), ("12.2", 0.8**3), ("10.1", 7), ("05.1", 0.75)],
+)
+def test_each_answer_is_computed_by_the_course_and_agrees_with_its_solution(exercise_id, measured):
+    from tdlib.exercises import ANSWERS, check_answer
+
+    assert ANSWERS[exercise_id].compute() == pytest.approx(measured, abs=1e-6)
+    assert check_answer(exercise_id, measured)
+    assert not check_answer(exercise_id, measured + 0.05 + 2 * ANSWERS[exercise_id].tolerance)
+
+
+def test_multiple_choice_answers_every_choice():
+    from tdlib.widgets import MultipleChoice
+
+    quiz = MultipleChoice("2 + 2?", {"4": "yes, four", "5": "one too many"}, correct="4")
+    quiz.check_button.click()
+    assert "Pick an answer" in quiz.feedback.value and not quiz.right
+    quiz.options.value = "5"
+    quiz.check_button.click()
+    assert quiz.feedback.value == "Not quite. one too many" and not quiz.right
+    quiz.options.value = "4"
+    quiz.check_button.click()
+    assert quiz.feedback.value == "Right. yes, four" and quiz.right
+    with pytest.raises(ValueError, match="correct must be one of"):
+        MultipleChoice("?", {"a": "", "b": ""}, correct="c")

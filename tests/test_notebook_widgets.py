@@ -70,3 +70,11 @@ def test_11_traces_move_every_pair_and_watkins_cuts(probe):
     text = probe("11_lambda_control.ipynb")
     assert "sarsa_lambda: <code style='font-size:110%'>every pair moves by alpha * delta" in text
     assert "watkins cut after" in text and "traces left: False" in text
+
+
+def test_09_and_11_quizzes_answer_every_choice(probe):
+    text = probe("09_cliff_walking.ipynb")
+    assert text.count("quiz: True Right.") == 1 and text.count("quiz: False Not quite.") == 2
+    assert "quiz: True Right. Yes: the return after a non-greedy action" in probe(
+        "11_lambda_control.ipynb"
+    )
