@@ -562,6 +562,40 @@ def _sarsa_lambda_variant(
     return rule
 
 
+def _td_lambda_case(title, state, reward, next_state, terminated, kind) -> Case:
+    """A TD(lambda) case on four states whose first two carry traces."""
+    U = np.array([0.0, 0.2, 0.5, 0.9 if terminated else 0.0])
+    trace = np.array([0.5, 1.0, 0.0, 0.0])
+    return Case(title, (U, trace, state, reward, next_state, terminated, 0.1, 0.9, 0.8, kind))
+
+
+def _pair_case(title, transition, kind, other_trace=0.0, *n_next_actions) -> Case:
+    """A SARSA(lambda) or (with ``n_next_actions``) Watkins case on ``_q_table()``:
+    ``transition`` is (s, a, r, s', a'); pair (0, 0) carries a trace of 0.5 and pair (2, 1)
+    ``other_trace``."""
+    trace = np.zeros((3, 4))
+    trace[0, 0], trace[2, 1] = 0.5, other_trace
+    state, action, reward, next_state, next_action = transition
+    return Case(
+        title,
+        (
+            _q_table(),
+            trace,
+            state,
+            action,
+            reward,
+            next_state,
+            next_action,
+            False,
+            0.5,
+            0.9,
+            0.8,
+            kind,
+            *n_next_actions,
+        ),
+    )
+
+
 DECAY_FIRST = "decay every trace by gamma * lambda first, then mark the one just visited"
 NO_DECAY = "every trace fades by gamma * lambda each step: multiply the traces by it"
 
@@ -643,77 +677,29 @@ EXERCISES: dict[str, Exercise] = {
         "watkins_q_lambda_update",
         rules.watkins_q_lambda_update,
         (
-            Case(
-                "a' is greedy: the traces live on",
-                (
-                    _q_table(),
-                    np.array([[0.5, 0, 0, 0], [0, 0, 0, 0], [0, 0.25, 0, 0]]),
-                    0,
-                    1,
-                    -0.04,
-                    1,
-                    1,
-                    False,
-                    0.5,
-                    0.9,
-                    0.8,
-                    rules.ACCUMULATING,
-                    4,
-                ),
+            _pair_case(
+                "a' is greedy: the traces live on", (0, 1, -0.04, 1, 1), rules.ACCUMULATING, 0.25, 4
             ),
-            Case(
+            _pair_case(
                 "a' is exploratory: every trace is cut after the update",
-                (
-                    _q_table(),
-                    np.array([[0.5, 0, 0, 0], [0, 0, 0, 0], [0, 0.25, 0, 0]]),
-                    0,
-                    1,
-                    -0.04,
-                    1,
-                    2,
-                    False,
-                    0.5,
-                    0.9,
-                    0.8,
-                    rules.ACCUMULATING,
-                    4,
-                ),
+                (0, 1, -0.04, 1, 2),
+                rules.ACCUMULATING,
+                0.25,
+                4,
             ),
-            Case(
+            _pair_case(
                 "a state-action pair visited again (accumulating traces add 1)",
-                (
-                    _q_table(),
-                    np.array([[0.5, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0.0]]),
-                    0,
-                    0,
-                    -0.04,
-                    1,
-                    1,
-                    False,
-                    0.5,
-                    0.9,
-                    0.8,
-                    rules.ACCUMULATING,
-                    4,
-                ),
+                (0, 0, -0.04, 1, 1),
+                rules.ACCUMULATING,
+                0.0,
+                4,
             ),
-            Case(
+            _pair_case(
                 "replacing traces set the visited pair's trace to 1",
-                (
-                    _q_table(),
-                    np.array([[0.5, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0.0]]),
-                    0,
-                    0,
-                    -0.04,
-                    1,
-                    1,
-                    False,
-                    0.5,
-                    0.9,
-                    0.8,
-                    rules.REPLACING,
-                    4,
-                ),
+                (0, 0, -0.04, 1, 1),
+                rules.REPLACING,
+                0.0,
+                4,
             ),
         ),
         (
@@ -792,66 +778,24 @@ EXERCISES: dict[str, Exercise] = {
         "td_lambda_update",
         rules.td_lambda_update,
         (
-            Case(
-                "earlier states carry traces",
-                (
-                    np.array([0.0, 0.2, 0.5, 0.0]),
-                    np.array([0.5, 1.0, 0.0, 0.0]),
-                    2,
-                    -0.04,
-                    1,
-                    False,
-                    0.1,
-                    0.9,
-                    0.8,
-                    rules.ACCUMULATING,
-                ),
-            ),
-            Case(
+            _td_lambda_case("earlier states carry traces", 2, -0.04, 1, False, rules.ACCUMULATING),
+            _td_lambda_case(
                 "a state visited again (accumulating: its trace adds 1)",
-                (
-                    np.array([0.0, 0.2, 0.5, 0.0]),
-                    np.array([0.5, 1.0, 0.0, 0.0]),
-                    1,
-                    -0.04,
-                    2,
-                    False,
-                    0.1,
-                    0.9,
-                    0.8,
-                    rules.ACCUMULATING,
-                ),
+                1,
+                -0.04,
+                2,
+                False,
+                rules.ACCUMULATING,
             ),
-            Case(
+            _td_lambda_case(
                 "a state visited again (replacing: its trace is set to 1)",
-                (
-                    np.array([0.0, 0.2, 0.5, 0.0]),
-                    np.array([0.5, 1.0, 0.0, 0.0]),
-                    1,
-                    -0.04,
-                    2,
-                    False,
-                    0.1,
-                    0.9,
-                    0.8,
-                    rules.REPLACING,
-                ),
+                1,
+                -0.04,
+                2,
+                False,
+                rules.REPLACING,
             ),
-            Case(
-                "a transition into a terminal",
-                (
-                    np.array([0.0, 0.2, 0.5, 0.9]),
-                    np.array([0.5, 1.0, 0.0, 0.0]),
-                    2,
-                    1.0,
-                    3,
-                    True,
-                    0.1,
-                    0.9,
-                    0.8,
-                    rules.ACCUMULATING,
-                ),
-            ),
+            _td_lambda_case("a transition into a terminal", 2, 1.0, 3, True, rules.ACCUMULATING),
         ),
         (
             Mistake(DECAY_FIRST, _td_lambda_variant(decay_after_mark=True)),
@@ -944,56 +888,10 @@ EXERCISES: dict[str, Exercise] = {
         "sarsa_lambda_update",
         rules.sarsa_lambda_update,
         (
-            Case(
-                "earlier pairs carry traces",
-                (
-                    _q_table(),
-                    np.array([[0.5, 0, 0, 0], [0, 0, 0, 0], [0, 0.25, 0, 0]]),
-                    1,
-                    0,
-                    -0.04,
-                    0,
-                    1,
-                    False,
-                    0.5,
-                    0.9,
-                    0.8,
-                    rules.ACCUMULATING,
-                ),
-            ),
-            Case(
-                "a' is not the best action of s'",
-                (
-                    _q_table(),
-                    np.array([[0.5, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0.0]]),
-                    0,
-                    1,
-                    -0.04,
-                    1,
-                    2,
-                    False,
-                    0.5,
-                    0.9,
-                    0.8,
-                    rules.ACCUMULATING,
-                ),
-            ),
-            Case(
-                "a pair visited again, replacing traces",
-                (
-                    _q_table(),
-                    np.array([[0.5, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0.0]]),
-                    0,
-                    0,
-                    -0.04,
-                    1,
-                    1,
-                    False,
-                    0.5,
-                    0.9,
-                    0.8,
-                    rules.REPLACING,
-                ),
+            _pair_case("earlier pairs carry traces", (1, 0, -0.04, 0, 1), rules.ACCUMULATING, 0.25),
+            _pair_case("a' is not the best action of s'", (0, 1, -0.04, 1, 2), rules.ACCUMULATING),
+            _pair_case(
+                "a pair visited again, replacing traces", (0, 0, -0.04, 1, 1), rules.REPLACING
             ),
         ),
         (
