@@ -250,6 +250,12 @@ def check_rule(fn: Callable | None, name: str) -> Report:
 
 def _hint(exercise: Exercise, names: list[str], case: Case, expected: dict, got: dict) -> str:
     """The hint of the known mistake that gives the learner's numbers on ``case``."""
+    returned = [k for k in got if not k.endswith(" after")]
+    if len(returned) != len(exercise.returns):
+        wanted = f"return {len(exercise.returns)} value(s), ({', '.join(exercise.returns)})"
+        if len(returned) == 1:
+            return f"{wanted}; yours returned {got[returned[0]]!r}"
+        return f"{wanted}; yours returned {len(returned)} values"
     tables = [k for k, v in expected.items() if k.endswith(" after")]
     unchanged = {k: v for k, v in zip(names, case.args, strict=True) if f"{k} after" in tables}
     if (

@@ -438,3 +438,11 @@ def test_multiple_choice_answers_every_choice():
     assert quiz.feedback.value == "Right. yes, four" and quiz.right
     with pytest.raises(ValueError, match="correct must be one of"):
         MultipleChoice("?", {"a": "", "b": ""}, correct="c")
+
+
+def test_a_rule_that_returns_nothing_is_told_what_to_return():
+    def forgets_to_return(U, state, reward, next_state, terminated, alpha, gamma):
+        td0_right(U, state, reward, next_state, terminated, alpha, gamma)
+
+    report = check_rule(forgets_to_return, "td0_update")
+    assert "return 2 value(s), (target, delta); yours returned None" in report.hint
