@@ -402,6 +402,66 @@ print("epsilon = 0.1:", np.round([my_epsilon_greedy_probability(EXAMPLE_Q, 0, a,
             "from tdlib.policies import epsilon_greedy_probabilities",
         ),
     ),
+    "10": dict(
+        rule="n_step_return",
+        name="my_n_step_return",
+        params="rewards, gamma, bootstrap_value",
+        doc="""The n-step return: rewards[0] + gamma * rewards[1] + ... + gamma^(m-1) * rewards[m-1]
+    + gamma^m * bootstrap_value, for the m rewards given (bootstrap_value is 0 when the
+    episode ended within them).
+
+    Return the return (a number).""",
+        body="""total, discount = 0.0, 1.0
+for reward in rewards:
+    total += discount * reward
+    discount *= gamma
+return total + discount * bootstrap_value""",
+        text="""Write the n-step return yourself: fill in `my_n_step_return` below, with exactly the
+   signature of `tdlib.rules.n_step_return`, and run the check under it until it says
+   correct. Then the cell after it puts your return into n-step TD's update and runs it on
+   the walk (20 runs of 10 episodes for n = 1, 4 and 16; uncompiled, since it calls your
+   function) beside tdlib's.""",
+        curve='''def my_n_step_td_update(U, state, rewards, next_state, bootstraps, alpha, gamma):
+    """n-step TD's update (tdlib.rules.n_step_td_update) around your n-step return."""
+    target = my_n_step_return(rewards, gamma, U[next_state] if bootstraps else 0.0)
+    delta = target - U[state]
+    U[state] += alpha * delta
+    return target, delta
+
+
+if report:
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for label, rule, style in (("tdlib's", None, "-"), ("yours", my_n_step_td_update, "o")):
+        errors = [rms_error(run("n_step_td", walk, rule=rule, n=n, episodes=10, runs=20, seed=SEED, alpha=0.4,
+                                gamma=1.0, policy=policy, record_every=1, progress=False), true_values).mean(axis=0)
+                  for n in (1, 4, 16)]
+        for n, error in zip((1, 4, 16), errors):
+            ax.plot(error, style, color=f"C{(1, 4, 16).index(n)}", label=f"n = {n}, {label}")
+    ax.set(xlabel="episodes", ylabel="RMS error", title="n-step TD with your return and with tdlib's (20 runs)")
+    ax.legend(ncol=2, fontsize=8)
+else:
+    print("Write my_n_step_return above until its check says correct: its error curves will "
+          "appear here, on top of tdlib's.")''',
+        solved_curve='''def my_n_step_td_update(U, state, rewards, next_state, bootstraps, alpha, gamma):
+    """n-step TD's update (tdlib.rules.n_step_td_update) around my n-step return."""
+    target = my_n_step_return(rewards, gamma, U[next_state] if bootstraps else 0.0)
+    delta = target - U[state]
+    U[state] += alpha * delta
+    return target, delta
+
+
+for n in (1, 4, 16):
+    kw = dict(n=n, episodes=10, runs=20, seed=0, alpha=0.4, gamma=1.0, policy=policy, record_every=1, progress=False)
+    mine, theirs = run("n_step_td", walk, rule=my_n_step_td_update, **kw), run("n_step_td", walk, **kw)
+    assert np.array_equal(mine.history, theirs.history), n
+print("identical for n = 1, 4 and 16, every run and every episode")''',
+        imports=(
+            "import matplotlib.pyplot as plt",
+            "import numpy as np",
+            "from tdlib.exercises import check_rule",
+            "from tdlib.experiments import rms_error, run",
+        ),
+    ),
 }
 
 CURVE = """if report:
@@ -466,6 +526,8 @@ def ensure_imports(cell, imports: tuple[str, ...] = IMPORTS) -> None:
     froms = {m: f"from {m} import {', '.join(sorted(n))}" for m, n in modules.items()}
     third = sorted(plain) + [froms[m] for m in sorted(froms) if not m.startswith("tdlib")]
     ours = [froms[m] for m in sorted(froms) if m.startswith("tdlib")]
+    if any("matplotlib" in line for line in plain) and "%matplotlib inline" not in magic:
+        magic.insert(0, "%matplotlib inline")  # figures whatever MPLBACKEND says
     while rest and not rest[0].strip():
         rest = rest[1:]
     cell.source = "\n".join([*magic, *third, "", *ours, *([""] + rest if rest else [])])
