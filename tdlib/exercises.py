@@ -244,7 +244,7 @@ def check_rule(fn: Callable | None, name: str) -> Report:
                 hint=GENERIC,
                 checked=len(exercise.cases),
             )
-        episode = f", and so does {what}"
+        episode = f", and it gives tdlib's numbers on {what}"
     return Report(name, True, "passed", hint=episode, checked=len(exercise.cases))
 
 
@@ -323,6 +323,27 @@ def _td0_episode(fn):
     expected, _ = learn_episode(np.zeros(env.n_states), episode, **kw)
     got, _ = learn_episode(np.zeros(env.n_states), episode, rule=fn, **kw)
     return {"U after": expected}, {"U after": got}, "the post's worked episode"
+
+
+def _control_episodes(algorithm: str, **options):
+    """An ``Exercise.episode`` for a control rule: five seeded episodes of ``algorithm`` on
+    the 4x3 world (Q carried over), with tdlib's rule and with the learner's."""
+
+    def episode(fn):
+        from tdlib.control import record_episode
+        from tdlib.worlds import cleaning_robot
+
+        env = cleaning_robot()
+        kw = {"algorithm": algorithm, "alpha": 0.5, "gamma": 0.9, "epsilon": 0.3, **options}
+        tables = []
+        for rule in (None, fn):
+            Q, rng = np.zeros((env.n_states, env.n_actions)), np.random.default_rng(2026)
+            for _ in range(5):
+                Q, _ = record_episode(env, Q, rng=rng, rule=rule, **kw)
+            tables.append({"Q after": Q})
+        return tables[0], tables[1], f"five seeded episodes of {algorithm} on the 4x3 world"
+
+    return episode
 
 
 # ---------------------------------------------------------------- SARSA, Q-learning
@@ -654,6 +675,7 @@ EXERCISES: dict[str, Exercise] = {
             Mistake("bootstrap on the next action a' (next_action), not on a", _sarsa_same_action),
             Mistake(TERMINAL_HINT, _sarsa_no_terminal),
         ),
+        episode=_control_episodes("sarsa"),
     ),
     "q_learning_update": Exercise(
         "q_learning_update",
@@ -678,6 +700,7 @@ EXERCISES: dict[str, Exercise] = {
             ),
             Mistake(TERMINAL_HINT, _q_no_terminal),
         ),
+        episode=_control_episodes("q_learning"),
     ),
     "watkins_q_lambda_update": Exercise(
         "watkins_q_lambda_update",
@@ -722,6 +745,7 @@ EXERCISES: dict[str, Exercise] = {
             Mistake(DECAY_FIRST, _watkins_variant(decay_after_mark=True)),
             Mistake(NO_DECAY, _watkins_variant(decay=False)),
         ),
+        episode=_control_episodes("watkins_q_lambda", lam=0.8),
     ),
     "rescorla_wagner_update": Exercise(
         "rescorla_wagner_update",
@@ -867,6 +891,7 @@ EXERCISES: dict[str, Exercise] = {
                 "average over the actions s' has, 0 .. n_next_actions - 1", _expected_all_columns
             ),
         ),
+        episode=_control_episodes("expected_sarsa"),
     ),
     "epsilon_greedy_probability": Exercise(
         "epsilon_greedy_probability",
@@ -909,6 +934,7 @@ EXERCISES: dict[str, Exercise] = {
             Mistake(DECAY_FIRST, _sarsa_lambda_variant(decay_after_mark=True)),
             Mistake(NO_DECAY, _sarsa_lambda_variant(decay=False)),
         ),
+        episode=_control_episodes("sarsa_lambda", lam=0.8),
     ),
 }
 

@@ -446,3 +446,18 @@ def test_a_rule_that_returns_nothing_is_told_what_to_return():
 
     report = check_rule(forgets_to_return, "td0_update")
     assert "return 2 value(s), (target, delta); yours returned None" in report.hint
+
+
+def test_seeded_control_episodes_catch_what_the_cases_miss():
+    def sarsa_only_right_on_small_tables(
+        Q, state, action, reward, next_state, next_action, terminated, alpha, gamma
+    ):
+        if Q.shape[0] > 3 and not terminated:  # the 4x3 world, not the hand-made 3-state table
+            next_action = 0
+        return sarsa_right(
+            Q, state, action, reward, next_state, next_action, terminated, alpha, gamma
+        )
+
+    report = check_rule(sarsa_only_right_on_small_tables, "sarsa_update")
+    assert not report and report.case == "five seeded episodes of sarsa on the 4x3 world"
+    assert "tdlib's numbers on five seeded episodes" in check_rule(sarsa_right, "sarsa_update").text
