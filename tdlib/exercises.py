@@ -394,13 +394,30 @@ def _q_table():
     return Q
 
 
-# ---------------------------------------------------------------- Watkins's Q(lambda)
-def _watkins_variant(
-    *, cut: bool = True, target_max: bool = True, decay: bool = True, decay_after_mark: bool = False
-):
-    """A version of Watkins's rule with one thing changed, for the hints."""
+# ---------------------------------------------------------------- SARSA(lambda), Watkins's Q(lambda)
+def _mark(trace: np.ndarray, visited, alpha: float, kind: int, factor: float, mark_first: bool):
+    """Decay every trace by ``factor`` and mark the ``visited`` entry, in tdlib's order or
+    (``mark_first``) the mistaken one; for the mistakes' rules."""
+    if mark_first:
+        trace[visited] = rules.visited_trace(trace[visited], alpha, kind)
+        trace *= factor
+    else:
+        trace *= factor
+        trace[visited] = rules.visited_trace(trace[visited], alpha, kind)
 
-    def rule(
+
+def _lambda_control_variant(
+    *,
+    watkins: bool,
+    target_max: bool,
+    cut: bool = False,
+    decay: bool = True,
+    decay_after_mark: bool = False,
+):
+    """A version of Watkins's Q(lambda) (``watkins``) or SARSA(lambda) with one thing
+    changed, for the hints: the bootstrapped term, the cut, the decay or its order."""
+
+    def step(
         Q,
         trace,
         state,
@@ -421,18 +438,54 @@ def _watkins_variant(
         target = reward + gamma * (1.0 - terminated) * bootstrap
         delta = target - Q[state, action]
         factor = gamma * lam if decay else 1.0
-        if decay_after_mark:
-            trace[state, action] = rules.visited_trace(trace[state, action], alpha, kind)
-            trace *= factor
-        else:
-            trace *= factor
-            trace[state, action] = rules.visited_trace(trace[state, action], alpha, kind)
+        _mark(trace, (state, action), alpha, kind, factor, decay_after_mark)
         Q += alpha * delta * trace
         if cut and exploratory:
             trace[:] = 0.0
         return target, delta
 
-    return rule
+    if watkins:
+        return step
+
+    def sarsa_lambda(
+        Q,
+        trace,
+        state,
+        action,
+        reward,
+        next_state,
+        next_action,
+        terminated,
+        alpha,
+        gamma,
+        lam,
+        kind,
+    ):
+        return step(
+            Q,
+            trace,
+            state,
+            action,
+            reward,
+            next_state,
+            next_action,
+            terminated,
+            alpha,
+            gamma,
+            lam,
+            kind,
+            Q.shape[1],
+        )
+
+    return sarsa_lambda
+
+
+def _watkins_variant(**changed):
+    return _lambda_control_variant(watkins=True, **{"target_max": True, "cut": True, **changed})
+
+
+def _sarsa_lambda_variant(**changed):
+    return _lambda_control_variant(watkins=False, **{"target_max": False, **changed})
 
 
 # ---------------------------------------------------------------- Rescorla-Wagner
@@ -466,12 +519,7 @@ def _td_lambda_variant(
         target = reward + gamma * (1.0 - terminated) * U[next_state]
         delta = target - U[state]
         factor = gamma * lam if decay else 1.0
-        if decay_after_mark:
-            trace[state] = rules.visited_trace(trace[state], alpha, kind)
-            trace *= factor
-        else:
-            trace *= factor
-            trace[state] = rules.visited_trace(trace[state], alpha, kind)
+        _mark(trace, state, alpha, kind, factor, decay_after_mark)
         if all_states:
             U += alpha * delta * trace
         else:
@@ -555,40 +603,7 @@ def _epsilon_over_others(Q, state, action, n_actions, epsilon):
     return epsilon / (n_actions - len(greedy))
 
 
-# ---------------------------------------------------------------- SARSA(lambda)
-def _sarsa_lambda_variant(
-    *, target_max: bool = False, decay: bool = True, decay_after_mark: bool = False
-):
-    def rule(
-        Q,
-        trace,
-        state,
-        action,
-        reward,
-        next_state,
-        next_action,
-        terminated,
-        alpha,
-        gamma,
-        lam,
-        kind,
-    ):
-        bootstrap = Q[next_state].max() if target_max else Q[next_state, next_action]
-        target = reward + gamma * (1.0 - terminated) * bootstrap
-        delta = target - Q[state, action]
-        factor = gamma * lam if decay else 1.0
-        if decay_after_mark:
-            trace[state, action] = rules.visited_trace(trace[state, action], alpha, kind)
-            trace *= factor
-        else:
-            trace *= factor
-            trace[state, action] = rules.visited_trace(trace[state, action], alpha, kind)
-        Q += alpha * delta * trace
-        return target, delta
-
-    return rule
-
-
+# ---------------------------------------------------------------- the trace cases
 def _td_lambda_case(title, state, reward, next_state, terminated, kind) -> Case:
     """A TD(lambda) case on four states whose first two carry traces."""
     U = np.array([0.0, 0.2, 0.5, 0.9 if terminated else 0.0])
