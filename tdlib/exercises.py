@@ -394,7 +394,7 @@ def _q_table():
     return Q
 
 
-# ---------------------------------------------------------------- SARSA(lambda), Watkins's Q(lambda)
+# ------------------------------------------------------------ SARSA(lambda), Watkins's Q(lambda)
 def _mark(trace: np.ndarray, visited, alpha: float, kind: int, factor: float, mark_first: bool):
     """Decay every trace by ``factor`` and mark the ``visited`` entry, in tdlib's order or
     (``mark_first``) the mistaken one; for the mistakes' rules."""
