@@ -13,6 +13,7 @@ shown, only its numbers.
 from __future__ import annotations
 
 import copy
+import functools
 import inspect
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -1066,6 +1067,12 @@ ANSWERS: dict[str, Answer] = {
 }
 
 
+@functools.cache
+def _expected(exercise_id: str) -> float:
+    """The answer, computed once per process (some answers run a model for a moment)."""
+    return ANSWERS[exercise_id].compute()
+
+
 def check_answer(exercise_id: str, value) -> Feedback:
     """Check a numeric answer against the course's own computation of it.
 
@@ -1085,7 +1092,7 @@ def check_answer(exercise_id: str, value) -> Feedback:
         number = float(value)
     except (TypeError, ValueError):
         return Feedback(exercise_id, False, f"Answer with a number, not {value!r}.")
-    if abs(number - answer.compute()) <= answer.tolerance + 1e-12:
+    if abs(number - _expected(exercise_id)) <= answer.tolerance + 1e-12:
         _TRIES.pop(exercise_id, None)
         return Feedback(exercise_id, True, f"Right: {number:g}.")
     tries = _TRIES[exercise_id] = _TRIES.get(exercise_id, 0) + 1
@@ -1098,4 +1105,4 @@ def solution(exercise_id: str) -> str:
     if exercise_id not in ANSWERS:
         raise ValueError(f"exercise_id must be one of {sorted(ANSWERS)}, got {exercise_id!r}")
     answer = ANSWERS[exercise_id]
-    return f"{answer.compute():g}. {answer.explanation}"
+    return f"{_expected(exercise_id):g}. {answer.explanation}"
