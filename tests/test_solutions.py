@@ -85,29 +85,17 @@ def test_every_solution_checks_its_answer(notebook):
     assert title_of(nb) == "Solutions to " + title_of(nbformat.read(notebook, as_version=4))
 
 
-def stubs_of(nb) -> dict[str, tuple[list[str], str]]:
-    """The functions a notebook defines as exercises (their body raises
-    NotImplementedError): name -> (parameters, docstring)."""
+def functions_of(nb, *, stubs: bool = False) -> dict[str, tuple[list[str], str]]:
+    """The functions a notebook's code cells define: name -> (parameters, docstring); with
+    ``stubs``, only those of the cells that raise NotImplementedError (the exercises)."""
     import ast
 
     found = {}
     for cell in nb.cells:
-        if cell.cell_type != "code" or "NotImplementedError" not in cell.source:
+        if cell.cell_type != "code" or (stubs and "NotImplementedError" not in cell.source):
             continue
-        for node in ast.walk(ast.parse(cell.source)):
-            if isinstance(node, ast.FunctionDef):
-                found[node.name] = ([a.arg for a in node.args.args], ast.get_docstring(node))
-    return found
-
-
-def functions_of(nb) -> dict[str, tuple[list[str], str]]:
-    import ast
-
-    found = {}
-    for cell in nb.cells:
-        if cell.cell_type != "code" or cell.source.startswith("%"):
-            continue
-        for node in ast.walk(ast.parse(cell.source)):
+        python = "\n".join(line for line in cell.source.splitlines() if not line.startswith("%"))
+        for node in ast.walk(ast.parse(python)):
             if isinstance(node, ast.FunctionDef):
                 found[node.name] = ([a.arg for a in node.args.args], ast.get_docstring(node))
     return found
@@ -115,9 +103,9 @@ def functions_of(nb) -> dict[str, tuple[list[str], str]]:
 
 @pytest.mark.parametrize("notebook", NOTEBOOKS, ids=lambda p: p.stem)
 def test_each_stub_is_written_out_in_the_solutions_with_the_same_signature(notebook):
-    stubs = stubs_of(nbformat.read(notebook, as_version=4))
+    stubs = functions_of(nbformat.read(notebook, as_version=4), stubs=True)
     solved = functions_of(nbformat.read(solution_path(notebook), as_version=4))
     for name, (parameters, doc) in stubs.items():
         assert name in solved, f"{notebook.stem}: the solutions do not write {name}"
         assert solved[name] == (parameters, doc), f"{name} drifted from its solution"
-    assert not stubs_of(nbformat.read(solution_path(notebook), as_version=4))
+    assert not functions_of(nbformat.read(solution_path(notebook), as_version=4), stubs=True)
