@@ -98,14 +98,12 @@ def clean(nb):
 
 
 def fill_checks(path: Path):
-    from nbclient import NotebookClient
+    """``path`` with the outputs of its check cells from a run in a fresh kernel (the
+    static edition's ``tdlib.site.execute``)."""
+    from tdlib.site import execute
 
     nb = nbformat.read(path, as_version=4)
-    ran = nbformat.from_dict(nb)
-    NotebookClient(
-        ran, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(path.parent)}}
-    ).execute()
-    for cell, done in zip(nb.cells, ran.cells, strict=True):
+    for cell, done in zip(nb.cells, execute(path).cells, strict=True):
         if is_check(cell):
             cell.outputs, cell.execution_count = done.outputs, done.execution_count
     return clean(nb)
