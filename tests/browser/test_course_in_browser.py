@@ -27,16 +27,21 @@ def image_src(box) -> str:
     return box.locator("img").first.get_attribute("src") or ""
 
 
-def click_and_wait_for_redraw(panel, box, button) -> float:
-    """Click, then wait until the widget's picture changes; returns the seconds it took."""
+def redraw(panel, box, action) -> float:
+    """Do ``action()``, then wait until the widget's picture changes; the seconds it took."""
     before = image_src(box)
     started = time.perf_counter()
-    button.click()
+    action()
     handle = box.locator("img").first.element_handle()
     panel.page.wait_for_function(
         "([img, old]) => img.getAttribute('src') !== old", arg=[handle, before], timeout=10_000
     )
     return time.perf_counter() - started
+
+
+def click_and_wait_for_redraw(panel, box, button) -> float:
+    """Click, then wait until the widget's picture changes; returns the seconds it took."""
+    return redraw(panel, box, button.click)
 
 
 def nudge(box, label: str, key: str) -> None:
@@ -65,12 +70,7 @@ def interact_01(panel) -> None:
 def nudge_and_wait_for_redraw(panel, label: str) -> None:
     """Move the slider labelled ``label`` one step and wait until its picture changes."""
     box = panel.locator(f".jupyter-widgets.widget-vbox:has(label:text-is('{label}'))").first
-    before = image_src(box)
-    nudge(box, label, "ArrowRight")
-    handle = box.locator("img").first.element_handle()
-    panel.page.wait_for_function(
-        "([img, old]) => img.getAttribute('src') !== old", arg=[handle, before], timeout=10_000
-    )
+    redraw(panel, box, lambda: nudge(box, label, "ArrowRight"))
 
 
 def interact_03(panel) -> None:
@@ -137,14 +137,8 @@ def test_notebook_in_the_browser(notebook_page, artifacts, name):
         INTERACTIONS[name](panel)
         for i, box in enumerate(step_throughs(panel)):
             box.evaluate("el => el.scrollIntoView({block: 'start'})")
-            before = image_src(box)
-            nudge(box, "update k", "End")  # the last update: the longest arithmetic
-            handle = box.locator("img").first.element_handle()
-            panel.page.wait_for_function(
-                "([img, old]) => img.getAttribute('src') !== old",
-                arg=[handle, before],
-                timeout=10_000,
-            )
+            # the last update: the longest arithmetic
+            redraw(panel, box, lambda box=box: nudge(box, "update k", "End"))
             height, room = step_through_height(panel, box)
             (artifacts / f"fit-{Path(name).stem}-{i}.txt").write_text(f"{height:.0f} {room:.0f}\n")
             assert height <= room, (
