@@ -1013,9 +1013,10 @@ def _half_weight_steps(lam: float) -> float:
 
 
 def _batch_value_of_a(algorithm: str) -> float:
+    """V(A) after batch updating on Example 6.4's eight episodes and a ninth, A, 0, B, 1."""
     from tdlib.prediction import Episode, learn_batch
 
-    episodes = [Episode(np.array([0, 1, 2]), np.array([0.0, 0.0]), None, True)]
+    episodes = [Episode(np.array([0, 1, 2]), np.array([0.0, r]), None, True) for r in (0.0, 1.0)]
     episodes += [Episode(np.array([1, 2]), np.array([r]), None, True) for r in [1.0] * 6 + [0.0]]
     return float(learn_batch(np.zeros(3), episodes, alpha=0.01, gamma=1.0, algorithm=algorithm)[0])
 
@@ -1055,14 +1056,26 @@ ANSWERS: dict[str, Answer] = {
         "1 - 0.9^n reaches 1/2 at n = log 0.5 / log 0.9 = 6.6, so within 7 steps.",
     ),
     "05.1": Answer(
-        "In Example 6.4, what does batch TD(0) give for V(A)?",
+        "Example 6.4 with a ninth episode, A, 0, B, 1: what does batch TD(0) give for V(A)?",
         lambda: _batch_value_of_a("td0"),
         0.005,
         (
             "Batch TD converges to the values of the Markov model the episodes suggest.",
-            "In that model A always goes to B with reward 0: what is B worth?",
+            "In that model A always goes to B with reward 0: A is worth what B is worth, and "
+            "B's value is its mean return over all its visits.",
         ),
-        "A always went to B with reward 0, and B's mean return is 6/8: V(A) = V(B) = 0.75.",
+        "A always went to B with reward 0, and B's mean return over its nine visits is 7/9: "
+        "V(A) = V(B) = 0.778.",
+    ),
+    "05.2": Answer(
+        "Example 6.4 with a ninth episode, A, 0, B, 1: what does batch Monte Carlo give for V(A)?",
+        lambda: _batch_value_of_a("mc"),
+        0.005,
+        (
+            "Batch Monte Carlo converges to the mean of the returns that followed each state.",
+            "Two episodes start at A: add up their rewards, and average the two returns.",
+        ),
+        "The two episodes from A returned 0 and 1: V(A) = 0.5.",
     ),
 }
 

@@ -414,7 +414,7 @@ def test_check_answer_hints_twice_and_never_gives_the_value_away():
 @pytest.mark.parametrize(
     ("exercise_id", "measured"),
     # what the worked solutions measure (and assert) for these exercises
-    [("12.1", 4), ("12.2", 0.8**3), ("10.1", 7), ("05.1", 0.75)],
+    [("12.1", 4), ("12.2", 0.8**3), ("10.1", 7), ("05.1", 7 / 9), ("05.2", 0.5)],
 )
 def test_each_answer_is_computed_by_the_course_and_agrees_with_its_solution(exercise_id, measured):
     from tdlib.exercises import ANSWERS, check_answer

@@ -1,0 +1,153 @@
+"""``make assignments`` gives an nbgrader release that real nbgrader grades: full marks for
+a learner who writes the worked solutions into it, zero for one who hands it back blank.
+
+nbgrader lives in the classroom's environment (``classroom/requirements.txt``, installed
+into ``.venv-classroom`` by ``make test`` and ``make assignments``), not in the learners'
+one; the test drives it as a teacher would, through its command line.
+"""
+
+import csv
+import os
+import subprocess
+from pathlib import Path
+
+import nbformat
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+CLASSROOM = ROOT / ".venv-classroom" / "bin"
+BEGIN, END = "### BEGIN SOLUTION", "### END SOLUTION"
+
+pytestmark = pytest.mark.xdist_group("nbgrader")
+
+
+def nbgrader(folder: Path, *args: str) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PATH": f"{CLASSROOM}{os.pathsep}{os.environ['PATH']}"}
+    return subprocess.run(
+        [CLASSROOM / "nbgrader", *args], cwd=folder, env=env, capture_output=True, text=True
+    )
+
+
+def notebooks(folder: Path) -> dict[str, nbformat.NotebookNode]:
+    """assignment/notebook.ipynb -> notebook, for every notebook under ``folder``."""
+    return {
+        str(p.relative_to(folder)): nbformat.read(p, as_version=4)
+        for p in sorted(folder.glob("*/*.ipynb"))
+    }
+
+
+def grade_id(cell) -> str | None:
+    return cell.metadata.get("nbgrader", {}).get("grade_id")
+
+
+def solution_lines(cell) -> list[str]:
+    """The lines of a source cell's solution region."""
+    lines, inside = [], False
+    for line in cell.source.splitlines():
+        if BEGIN in line or END in line:
+            inside = BEGIN in line
+        elif inside:
+            lines.append(line)
+    return lines
+
+
+def hand_in(course: Path, student: str, answered: bool) -> None:
+    """Put the release into ``submitted/student/``; ``answered``: with each answer cell
+    written as the worked solution has it (the source cell without its region markers)."""
+    source = {
+        k: {grade_id(c): c for c in nb.cells} for k, nb in notebooks(course / "source").items()
+    }
+    for name, nb in notebooks(course / "release").items():
+        for cell in nb.cells:
+            if answered and cell.metadata.get("nbgrader", {}).get("solution"):
+                written = source[name][grade_id(cell)].source.splitlines()
+                cell.source = "\n".join(x for x in written if BEGIN not in x and END not in x)
+        target = course / "submitted" / student / name
+        target.parent.mkdir(parents=True)
+        nbformat.write(nb, target)
+
+
+@pytest.fixture(scope="module")
+def course(tmp_path_factory) -> Path:
+    """The course folder ``make assignments`` writes, in a temporary place."""
+    folder = tmp_path_factory.mktemp("nbgrader_course")
+    done = subprocess.run(
+        [CLASSROOM / "python", ROOT / "tools" / "assignments.py", folder],
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 0, done.stdout + done.stderr
+    return folder
+
+
+@pytest.fixture(scope="module")
+def grades(course) -> dict[tuple[str, str], dict[str, str]]:
+    """(student, assignment) -> nbgrader's exported grade row, after autograding a blank
+    hand-in and one with the worked solutions written in."""
+    hand_in(course, "blank", answered=False)
+    hand_in(course, "worked", answered=True)
+    for student in ("blank", "worked"):
+        done = nbgrader(course, "autograde", "*", "--student", student)
+        assert done.returncode == 0, done.stdout + done.stderr
+    done = nbgrader(course, "export", "--to", str(course / "grades.csv"))
+    assert done.returncode == 0, done.stdout + done.stderr
+    with open(course / "grades.csv") as f:
+        return {(row["student_id"], row["assignment"]): row for row in csv.DictReader(f)}
+
+
+def test_every_lesson_with_a_written_part_is_an_assignment(course):
+    stubs = {
+        p.stem
+        for p in (ROOT / "notebooks").glob("*.ipynb")
+        if "raise NotImplementedError" in p.read_text() or "check_answer(" in p.read_text()
+    }
+    assert {Path(name).parent.name for name in notebooks(course / "release")} == stubs
+    assert len(stubs) >= 10
+
+
+def test_the_release_holds_no_solution_code(course):
+    for name, source in notebooks(course / "source").items():
+        course_code = set()
+        region = set()
+        for cell in source.cells:
+            if cell.cell_type == "code":
+                inside = {line.strip() for line in solution_lines(cell)}
+                region |= inside
+                course_code |= {line.strip() for line in cell.source.splitlines()} - inside
+        secret = {line for line in region if len(line) > 15} - course_code
+        assert secret, f"{name}: no solution code in the source"
+        release = nbformat.read(course / "release" / name, as_version=4)
+        for cell in release.cells:
+            assert BEGIN not in cell.source and END not in cell.source
+            if cell.cell_type == "code":
+                shown = secret & {line.strip() for line in cell.source.splitlines()}
+                assert not shown, f"{name} releases solution code: {shown}"
+                assert not cell.outputs
+
+
+def test_the_release_asks_for_every_answer_with_nbgrader_stubs(course):
+    for name, nb in notebooks(course / "release").items():
+        answers = [c for c in nb.cells if c.metadata.get("nbgrader", {}).get("solution")]
+        tests = [c for c in nb.cells if c.metadata.get("nbgrader", {}).get("grade")]
+        assert answers and len(tests) >= len(answers), name
+        assert all("raise NotImplementedError()" in c.source for c in answers), name
+        assert all(c.metadata["nbgrader"]["locked"] for c in tests), name
+
+
+def test_worked_solutions_get_full_marks(grades):
+    worked = {a: row for (student, a), row in grades.items() if student == "worked"}
+    assert len(worked) >= 10
+    for assignment, row in worked.items():
+        assert float(row["max_score"]) > 0, assignment
+        assert float(row["score"]) == float(row["max_score"]), (assignment, row)
+
+
+def test_a_blank_hand_in_gets_zero_and_is_graded_to_the_end(course, grades):
+    blank = {a: row for (student, a), row in grades.items() if student == "blank"}
+    assert blank.keys() == {a for s, a in grades if s == "worked"}
+    for assignment, row in blank.items():
+        assert float(row["score"]) == 0, (assignment, row)
+        graded = notebooks(course / "autograded" / "blank")
+        (nb,) = [nb for name, nb in graded.items() if name.startswith(assignment + "/")]
+        last = [c for c in nb.cells if c.cell_type == "code"][-1]
+        assert last.execution_count is not None, f"{assignment}: not executed to the end"
