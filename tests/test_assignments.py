@@ -7,7 +7,9 @@ one; the test drives it as a teacher would, through its command line.
 """
 
 import csv
+import getpass
 import os
+import shutil
 import subprocess
 from pathlib import Path
 
@@ -51,20 +53,33 @@ def solution_lines(cell) -> list[str]:
     return lines
 
 
+def answer(nb, source) -> None:
+    """Write each answer cell of the release notebook ``nb`` as the worked solution has it
+    (``source``'s cell without its region markers), as a learner who solved it would."""
+    written = {grade_id(c): c.source.splitlines() for c in source.cells}
+    for cell in nb.cells:
+        if cell.metadata.get("nbgrader", {}).get("solution"):
+            lines = written[grade_id(cell)]
+            cell.source = "\n".join(x for x in lines if BEGIN not in x and END not in x)
+
+
 def hand_in(course: Path, student: str, answered: bool) -> None:
-    """Put the release into ``submitted/student/``; ``answered``: with each answer cell
-    written as the worked solution has it (the source cell without its region markers)."""
-    source = {
-        k: {grade_id(c): c for c in nb.cells} for k, nb in notebooks(course / "source").items()
-    }
+    """Put the release into ``submitted/student/``, answered or blank."""
+    sources = notebooks(course / "source")
     for name, nb in notebooks(course / "release").items():
-        for cell in nb.cells:
-            if answered and cell.metadata.get("nbgrader", {}).get("solution"):
-                written = source[name][grade_id(cell)].source.splitlines()
-                cell.source = "\n".join(x for x in written if BEGIN not in x and END not in x)
+        if answered:
+            answer(nb, sources[name])
         target = course / "submitted" / student / name
         target.parent.mkdir(parents=True)
         nbformat.write(nb, target)
+
+
+def scores(course: Path) -> dict[tuple[str, str], dict[str, str]]:
+    """(student, assignment) -> the row nbgrader exports for it."""
+    done = nbgrader(course, "export", "--to", str(course / "grades.csv"))
+    assert done.returncode == 0, done.stdout + done.stderr
+    with open(course / "grades.csv") as f:
+        return {(row["student_id"], row["assignment"]): row for row in csv.DictReader(f)}
 
 
 @pytest.fixture(scope="module")
@@ -89,10 +104,7 @@ def grades(course) -> dict[tuple[str, str], dict[str, str]]:
     for student in ("blank", "worked"):
         done = nbgrader(course, "autograde", "*", "--student", student)
         assert done.returncode == 0, done.stdout + done.stderr
-    done = nbgrader(course, "export", "--to", str(course / "grades.csv"))
-    assert done.returncode == 0, done.stdout + done.stderr
-    with open(course / "grades.csv") as f:
-        return {(row["student_id"], row["assignment"]): row for row in csv.DictReader(f)}
+    return scores(course)
 
 
 def test_every_lesson_with_a_written_part_is_an_assignment(course):
@@ -151,3 +163,39 @@ def test_a_blank_hand_in_gets_zero_and_is_graded_to_the_end(course, grades):
         (nb,) = [nb for name, nb in graded.items() if name.startswith(assignment + "/")]
         last = [c for c in nb.cells if c.cell_type == "code"][-1]
         assert last.execution_count is not None, f"{assignment}: not executed to the end"
+
+
+def test_an_assignment_goes_out_and_comes_back_through_the_exchange(course, tmp_path):
+    """The hub's way: the teacher releases to nbgrader's exchange, the learner fetches the
+    assignment into their home, writes the answers and submits, the teacher collects and
+    autogrades. One learner (this test's own user), lesson 01."""
+    teacher, home, exchange = tmp_path / "course", tmp_path / "home", tmp_path / "exchange"
+    shutil.copytree(course / "source", teacher / "source")
+    shutil.copy(course / "nbgrader_config.py", teacher)
+    home.mkdir()
+    exchange.mkdir()
+    via = [f"--Exchange.root={exchange}", "--CourseDirectory.course_id=tdlib"]
+    name = "01_td0_walkthrough"
+    for folder, *command in [
+        (teacher, "generate_assignment", name),
+        (teacher, "release_assignment", name),
+        (home, "fetch_assignment", name),
+    ]:
+        done = nbgrader(folder, *command, *via)
+        assert done.returncode == 0, done.stdout + done.stderr
+    fetched = home / name / f"{name}.ipynb"
+    released = nbformat.read(teacher / "release" / name / f"{name}.ipynb", as_version=4)
+    nb = nbformat.read(fetched, as_version=4)
+    assert [c.source for c in nb.cells] == [c.source for c in released.cells]
+    answer(nb, nbformat.read(teacher / "source" / name / f"{name}.ipynb", as_version=4))
+    nbformat.write(nb, fetched)
+    for folder, *command in [
+        (home, "submit", name),
+        (teacher, "collect", name),
+        (teacher, "autograde", name),
+    ]:
+        done = nbgrader(folder, *command, *via)
+        assert done.returncode == 0, done.stdout + done.stderr
+    row = scores(teacher)[(getpass.getuser(), name)]
+    assert float(row["max_score"]) > 0
+    assert float(row["score"]) == float(row["max_score"]), row
