@@ -1021,7 +1021,101 @@ def _batch_value_of_a(algorithm: str) -> float:
     return float(learn_batch(np.zeros(3), episodes, alpha=0.01, gamma=1.0, algorithm=algorithm)[0])
 
 
+def _bisect(f: Callable[[float], float], low: float, high: float) -> float:
+    """The x in [low, high] where the increasing function f crosses 0."""
+    for _ in range(100):
+        middle = (low + high) / 2
+        low, high = (middle, high) if f(middle) < 0 else (low, middle)
+    return (low + high) / 2
+
+
+def _lambda_for_second_visit_trace(value: float, gamma: float) -> float:
+    """The lambda at which an accumulating trace, marked, decayed twice and marked again
+    (the post's episode at (1, 2)), reaches ``value``."""
+    from tdlib.rules import ACCUMULATING, visited_trace
+
+    def second_visit(lam: float) -> float:
+        trace = visited_trace(0.0, 0.0, ACCUMULATING)
+        return visited_trace(trace * (gamma * lam) ** 2, 0.0, ACCUMULATING) - value
+
+    return _bisect(second_visit, 0.0, 1.0)
+
+
+def _lambda_for_share(share: float, gamma: float) -> float:
+    """The lambda at which TD(lambda), after one episode along the optimal path of the
+    zero-reward 4x3 world, gives (1, 1) ``share`` of the value it gives (3, 3)."""
+    from tdlib.prediction import episode_from_cells, learn_episode
+    from tdlib.worlds import cleaning_robot
+
+    env = cleaning_robot(step_reward=0.0)
+    path = episode_from_cells(env, [(1, 1), (1, 2), (1, 3), (2, 3), (3, 3), (4, 3)])
+    start, before_station = env.to_state((1, 1)), env.to_state((3, 3))
+
+    def ratio(lam: float) -> float:
+        U, _ = learn_episode(
+            np.zeros(env.n_states), path, alpha=0.1, gamma=gamma, algorithm="td_lambda", lam=lam
+        )
+        return U[start] / U[before_station] - share
+
+    return _bisect(ratio, 0.0, 1.0)
+
+
+def _temperature_as_greedy_as(epsilon: float) -> float:
+    """The softmax temperature that gives notebook 07's example state's greedy action the
+    probability epsilon-greedy gives it."""
+    from tdlib.policies import epsilon_greedy_probabilities, softmax_probabilities
+
+    Q = np.array([[0.2, 0.8, 0.75, -0.3]])
+    greedy = int(Q[0].argmax())
+    target = epsilon_greedy_probabilities(Q, 0, epsilon)[greedy]
+
+    def less_greedy(log_t: float) -> float:
+        return target - softmax_probabilities(Q, 0, float(np.exp(log_t)))[greedy]
+
+    return float(np.exp(_bisect(less_greedy, np.log(1e-4), np.log(10.0))))
+
+
 ANSWERS: dict[str, Answer] = {
+    "03.1": Answer(
+        "With gamma = 1, which lambda makes the accumulating trace of (1, 2) exactly 1.5 at "
+        "its second visit?",
+        lambda: _lambda_for_second_visit_trace(1.5, 1.0),
+        0.005,
+        (
+            "(1, 2) is visited at steps 2 and 4: its trace is 1 after the first visit, then "
+            "decays for two steps, then the second visit adds 1.",
+            "You need (gamma * lambda)^2 = 0.5.",
+        ),
+        "Two steps of decay and then + 1: (gamma lambda)^2 + 1 = 1.5, so lambda = sqrt(0.5) = "
+        "0.7071 with gamma = 1.",
+    ),
+    "04.1": Answer(
+        "After the single zero-reward episode, which lambda makes the value of (1, 1) a tenth "
+        "of that of (3, 3)?",
+        lambda: _lambda_for_share(0.1, 0.9),
+        0.005,
+        (
+            "(3, 3) gets alpha * 1 and (1, 1), four moves earlier, alpha (gamma lambda)^4: "
+            "their ratio is (gamma lambda)^4.",
+            "Solve (0.9 lambda)^4 = 0.1: take the fourth root of 0.1, then divide by gamma.",
+        ),
+        "(gamma lambda)^4 = 0.1 gives gamma lambda = 0.1^(1/4) = 0.5623, so lambda = "
+        "0.5623 / 0.9 = 0.6248.",
+    ),
+    "07.1": Answer(
+        "Which softmax temperature gives the example state's greedy action the probability "
+        "that epsilon = 0.1 gives it?",
+        lambda: _temperature_as_greedy_as(0.1),
+        0.001,
+        (
+            "With four actions epsilon = 0.1 gives the greedy action 1 - 0.1 + 0.1 / 4 = 0.925; "
+            "softmax's greedy probability falls as the temperature rises.",
+            "Move the temperature slider until the greedy bar reaches 0.925: the answer is "
+            "well below 0.1.",
+        ),
+        "About T = 0.02 (0.0199): softmax then gives the greedy action 0.925, as epsilon-greedy "
+        "does, but almost all of the rest to the near-best action, down.",
+    ),
     "12.1": Answer(
         "After 50 acquisition trials with alpha = 0.2, after how many extinction trials is "
         "V below half of what it had learned?",

@@ -146,12 +146,21 @@ def test_the_release_asks_for_every_answer_with_nbgrader_stubs(course):
         assert all(c.metadata["nbgrader"]["locked"] for c in tests), name
 
 
-def test_worked_solutions_get_full_marks(grades):
+def test_worked_solutions_get_full_marks_and_run_without_an_error(course, grades):
     worked = {a: row for (student, a), row in grades.items() if student == "worked"}
     assert len(worked) >= 10
     for assignment, row in worked.items():
         assert float(row["max_score"]) > 0, assignment
         assert float(row["score"]) == float(row["max_score"]), (assignment, row)
+    for name, nb in notebooks(course / "autograded" / "worked").items():
+        errors = [
+            o.get("ename")
+            for c in nb.cells
+            if c.cell_type == "code"
+            for o in c.outputs
+            if o.output_type == "error"
+        ]
+        assert not errors, f"{name}: {errors}"
 
 
 def test_a_blank_hand_in_gets_zero_and_is_graded_to_the_end(course, grades):

@@ -414,7 +414,15 @@ def test_check_answer_hints_twice_and_never_gives_the_value_away():
 @pytest.mark.parametrize(
     ("exercise_id", "measured"),
     # what the worked solutions measure (and assert) for these exercises
-    [("12.1", 4), ("12.2", 0.8**3), ("10.1", 7), ("05.1", 7 / 9), ("05.2", 0.5)],
+    [
+        ("12.1", 4),
+        ("12.2", 0.8**3),
+        ("10.1", 7),
+        ("05.1", 7 / 9),
+        ("05.2", 0.5),
+        ("03.1", 0.5**0.5),
+        ("04.1", 0.1**0.25 / 0.9),
+    ],
 )
 def test_each_answer_is_computed_by_the_course_and_agrees_with_its_solution(exercise_id, measured):
     from tdlib.exercises import ANSWERS, check_answer
@@ -461,3 +469,14 @@ def test_seeded_control_episodes_catch_what_the_cases_miss():
     report = check_rule(sarsa_only_right_on_small_tables, "sarsa_update")
     assert not report and report.case == "five seeded episodes of sarsa on the 4x3 world"
     assert "tdlib's numbers on five seeded episodes" in check_rule(sarsa_right, "sarsa_update").text
+
+
+def test_the_temperature_answer_makes_softmax_as_greedy_as_epsilon_greedy():
+    from tdlib.exercises import ANSWERS, check_answer
+    from tdlib.policies import epsilon_greedy_probabilities, softmax_probabilities
+
+    Q = np.array([[0.2, 0.8, 0.75, -0.3]])  # notebook 07's EXAMPLE_Q
+    temperature = ANSWERS["07.1"].compute()
+    assert softmax_probabilities(Q, 0, temperature)[1] == pytest.approx(0.925, abs=1e-9)
+    assert epsilon_greedy_probabilities(Q, 0, 0.1)[1] == pytest.approx(0.925)
+    assert check_answer("07.1", 0.02) and not check_answer("07.1", 0.03)
