@@ -9,3 +9,7 @@ learners' own rules and answers, on ``rules`` and the loops), ``plotting`` (matp
 and ``widgets`` (ipywidgets). ``bench`` and ``site`` are the ``make bench`` and
 ``make html`` tools.
 """
+
+from tdlib.worlds import register_gymnasium
+
+register_gymnasium()

@@ -5,7 +5,8 @@ process, the env-steps per second of ``tdlib.experiments.run`` on one core, comp
 uncompiled (the very same loops and rules run as plain Python, one generator draw per
 random decision), and prints their ratio. Then: a learner's Q-learning rule run compiled
 against the built-in one, the compile time with an empty cache (in a fresh process), the
-post's heaviest experiment on all cores and the step-through widget's redraw. The table
+post's heaviest experiment on all cores, the step-through widget's redraw, and Q-learning
+on Gymnasium's Taxi (``from_gymnasium``) against stepping Taxi itself in Python. The table
 is written into README.md between the ``bench`` markers.
 """
 
@@ -25,7 +26,7 @@ import numpy as np
 from tdlib.algorithms import BY_NAME, NAMES, PREDICTION
 from tdlib.experiments import run
 from tdlib.policies import adversarial_policy, optimal_policy
-from tdlib.worlds import cleaning_robot
+from tdlib.worlds import cleaning_robot, from_gymnasium
 
 GAMMA, ALPHA, EPSILON, LAM, N = 0.999, 0.001, 0.1, 0.5, 4
 README = Path(__file__).resolve().parent.parent / "README.md"
@@ -128,6 +129,30 @@ def heaviest_experiment(env, runs: int, episodes: int) -> tuple[float, int]:
     return time.perf_counter() - started, result.steps
 
 
+def taxi_steps_per_second(episodes: int) -> tuple[float, float]:
+    """(env-steps/s of ``run("q_learning")`` on one core on ``from_gymnasium(Taxi-v4)``,
+    env-steps/s of Taxi's own ``step`` driven from Python with random actions)."""
+    import gymnasium
+
+    env = gymnasium.make("Taxi-v4")
+    world = from_gymnasium(env)
+    kw = {"alpha": 0.1, "gamma": 0.99, "epsilon": 0.1, "max_steps": world.max_steps}
+    kw |= {"workers": 1, "progress": False}
+    run("q_learning", world, episodes=10, **kw)
+    engine = steps_per_second(lambda: run("q_learning", world, episodes=episodes, **kw).steps)
+
+    def stepping(n: int = 50_000) -> int:
+        rng = np.random.default_rng(0)
+        env.reset(seed=0)
+        for action in rng.integers(6, size=n):
+            _, _, terminated, truncated, _ = env.step(int(action))
+            if terminated or truncated:
+                env.reset()
+        return n
+
+    return engine, steps_per_second(stepping)
+
+
 def widget_redraw_ms(repeats: int = 30) -> float:
     """Median in-kernel time of one Step click of the TD(0) step-through widget."""
     from tdlib.prediction import episode_from_cells
@@ -176,6 +201,7 @@ def main() -> None:
     cold = cold_compile_seconds()
     seconds, steps = heaviest_experiment(env, heavy_runs, heavy_episodes)
     redraw = widget_redraw_ms()
+    taxi, taxi_python = taxi_steps_per_second(2_000 if args.quick else 20_000)
     lines = [
         *rows,
         "",
@@ -191,6 +217,10 @@ def main() -> None:
         f"({steps / seconds / 1e6:.1f} M env-steps/s).",
         f"TD(0) step-through widget, one Step click redrawn in the kernel: {redraw:.0f} ms "
         "(median).",
+        f"Q-learning on Gymnasium's Taxi-v4 (`from_gymnasium`, 500 states, 6 actions), one "
+        f"core: {taxi / 1e6:.1f} M env-steps/s, {taxi / speed['q_learning']:.2f} of its speed "
+        f"on the 4x3 world; Taxi's own `env.step` from a Python loop: {taxi_python / 1e3:.0f} k "
+        f"env-steps/s ({taxi / taxi_python:.0f}x slower).",
         "",
         f"Settings: gamma={GAMMA}, alpha={ALPHA}, epsilon={EPSILON}, lambda={LAM}, n={N}, "
         "exploring starts; best of 3 timings; numbers from `make bench` on the machine that "

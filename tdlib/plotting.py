@@ -13,8 +13,10 @@ from collections.abc import Iterable
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import LinearSegmentedColormap, TwoSlopeNorm
-from matplotlib.patches import Rectangle
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle, Rectangle
 
 from tdlib.experiments import mean_band
 
@@ -24,8 +26,6 @@ HIGHLIGHT_COLOUR = "red"
 PATH_OFFSET = 0.25  # the path runs below the printed values, not through them
 # Red for bad, white for zero, green for good.
 VALUE_CMAP = LinearSegmentedColormap.from_list("utility", ["#d7301f", "white", "#1a9850"])
-# Unit arrow components (dx, dy) in the post's coordinates, y up, for UP RIGHT DOWN LEFT.
-_ARROW_XY = ((0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0))
 
 
 class GridView:
@@ -124,6 +124,41 @@ class GridView:
         self.path.set_data(cells[:, 0], cells[:, 1] - PATH_OFFSET)
 
 
+def world_image(env, state: int | None, *, cell_pixels: int = 64) -> np.ndarray:
+    """A picture of ``env`` with the agent at ``state`` (None: no agent), as an RGB array
+    of shape ``(height, width, 3)``, uint8: Gymnasium's ``render_mode="rgb_array"``.
+
+    A grid is drawn cell by cell (terminals green or red by their reward, the obstacle
+    grey, cliff cells brown); any other world as a row of numbered states.
+    """
+    grid = hasattr(env, "to_cell")
+    rows, cols = (env.n_rows, env.n_cols) if grid else (1, env.n_states)
+    figure = Figure(figsize=(cols * cell_pixels / 100, rows * cell_pixels / 100), dpi=100)
+    canvas = FigureCanvasAgg(figure)
+    ax = figure.add_axes((0, 0, 1, 1))
+    ax.set_xlim(0.5, cols + 0.5)
+    ax.set_ylim(0.5, rows + 0.5)
+    ax.set_axis_off()
+    for s in range(env.n_states):
+        x, y = env.to_cell(s) if grid else (s + 1, 1)
+        colour = "white"
+        if env.terminal[s]:
+            reward = env.cell_reward[s] if grid else 0.0
+            colour = "#1a9850" if reward > 0 else "#d7301f" if reward < 0 else "#9ecae1"
+        elif grid and env.obstacle[s]:
+            colour = OBSTACLE_COLOUR
+        elif grid and env.cliff[s]:
+            colour = CLIFF_COLOUR
+        ax.add_patch(Rectangle((x - 0.5, y - 0.5), 1, 1, facecolor=colour, edgecolor="black"))
+        if not grid:
+            ax.text(x, y - 0.3, str(s), ha="center", va="center", fontsize=8)
+    if state is not None:
+        x, y = env.to_cell(state) if grid else (state + 1, 1)
+        ax.add_patch(Circle((x, y), 0.3, color="navy"))
+    canvas.draw()
+    return np.asarray(canvas.buffer_rgba())[:, :, :3].copy()
+
+
 def plot_values(
     env,
     U: np.ndarray,
@@ -189,7 +224,7 @@ def plot_policy(
             )
             ax.text(x, y, f"{reward:+g}", ha="center", va="center", fontsize=12)
         else:
-            dx, dy = _ARROW_XY[int(policy[s])]
+            dx, dy = env.action_xy[int(policy[s])]
             ax.annotate(
                 "",
                 xy=(x + 0.3 * dx, y + 0.3 * dy),

@@ -21,7 +21,6 @@ from tdlib.plotting import GridView, QView
 from tdlib.prediction import Episode, learn_episode
 from tdlib.rules import TRACE_KINDS, Update, visited_trace
 from tdlib.validation import check_alpha, check_gamma
-from tdlib.worlds import ACTION_NAMES
 
 
 def render(figure: Figure, image: widgets.Image) -> None:
@@ -385,7 +384,7 @@ class LivePlot(widgets.VBox):
 
 
 def _pair_name(env, state: int, action: int) -> str:
-    return f"Q({_cell_name(env, state)},{ACTION_NAMES[action]})"
+    return f"Q({_cell_name(env, state)},{env.action_names[action]})"
 
 
 def bootstrapped_term(update: Update, gamma: float) -> float | None:
@@ -411,7 +410,7 @@ def target_text(env, update: Update, algorithm: str, gamma: float) -> str:
     if update.terminated:
         term = "0.0 (terminal)"
     else:
-        action = "" if update.next_action is None else ACTION_NAMES[update.next_action]
+        action = "" if update.next_action is None else env.action_names[update.next_action]
         term = BY_NAME[algorithm].term.format(
             next=_cell_name(env, update.next_state), next_action=action
         )
@@ -626,9 +625,9 @@ class ControlStepThrough(StepThrough):
         ]
         if not update.terminated and not update.trace.any():
             row = self.values[k - 1][update.next_state]
-            greedy = " or ".join(ACTION_NAMES[a] for a in np.flatnonzero(row == row.max()))
+            greedy = " or ".join(env.action_names[a] for a in np.flatnonzero(row == row.max()))
             lines.append(
-                f"CUT: a' = {ACTION_NAMES[update.next_action]} is exploratory (greedy in "
+                f"CUT: a' = {env.action_names[update.next_action]} is exploratory (greedy in "
                 f"{_cell_name(env, update.next_state)}: {greedy}), so every trace is set to 0: "
                 "what follows says nothing about the greedy policy"
             )
@@ -639,17 +638,17 @@ class ControlStepThrough(StepThrough):
         nxt = (
             "none: the episode ended"
             if update.next_action is None
-            else ACTION_NAMES[update.next_action]
+            else env.action_names[update.next_action]
         )
         parts = [
-            f"s = {_cell_name(env, update.state)}, a = {ACTION_NAMES[update.action]}, "
+            f"s = {_cell_name(env, update.state)}, a = {env.action_names[update.action]}, "
             f"r = {format_number(update.reward)}, s' = {_cell_name(env, update.next_state)}, "
             f"a' = {nxt}"
         ]
         if BY_NAME[self.algorithm].term.startswith("max") and not update.terminated:
             Q = self.values[k]
             greedy = [
-                ACTION_NAMES[a]
+                env.action_names[a]
                 for a in np.flatnonzero(Q[update.next_state] == Q[update.next_state].max())
             ]
             who = "mu" if self.behaviour is not None else "the epsilon-greedy behaviour"
@@ -664,9 +663,9 @@ class ControlStepThrough(StepThrough):
         env = self.env
         rows = "".join(
             f"<tr><td>{u.k}</td><td>{_cell_name(env, u.state)}</td>"
-            f"<td>{ACTION_NAMES[u.action]}</td>"
+            f"<td>{env.action_names[u.action]}</td>"
             f"<td>{format_number(u.reward)}</td><td>{_cell_name(env, u.next_state)}</td>"
-            f"<td>{'' if u.next_action is None else ACTION_NAMES[u.next_action]}</td>"
+            f"<td>{'' if u.next_action is None else env.action_names[u.next_action]}</td>"
             f"<td>{format_number(u.new_value)}</td></tr>"
             for u in self.updates[:k]
         )

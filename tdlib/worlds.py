@@ -1,4 +1,9 @@
-"""Grid worlds with Gymnasium's shape, and the course's factories.
+"""The course's worlds, which are Gymnasium environments, and Gymnasium's in tdlib.
+
+Every world is a ``gymnasium.Env`` (``check_env`` passes on each; ``import tdlib``
+registers them as ``tdlib/CleaningRobot-v0`` and others, see ``GYMNASIUM_IDS``), and
+``from_gymnasium`` turns a Gymnasium environment with a transition table ``P`` (the
+toy-text ones: FrozenLake, CliffWalking, Taxi) into a tdlib world for the engine.
 
 A state is an int in ``[0, n_states)``: the cells of the map in reading order (row 0 at
 the top, as the post's code stores its grid). Learners see cells as ``(x, y)`` in the
@@ -12,10 +17,13 @@ picture; the obstacle, cliff cells and the terminals are boolean masks (``env.ob
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+import functools
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any, NamedTuple
 
+import gymnasium
 import numpy as np
+from gymnasium import spaces
 from numba.extending import register_jitable
 
 from tdlib.validation import check_in_range, check_index, check_positive_int
@@ -23,6 +31,8 @@ from tdlib.validation import check_in_range, check_index, check_positive_int
 UP, RIGHT, DOWN, LEFT = 0, 1, 2, 3
 ACTION_NAMES = ("UP", "RIGHT", "DOWN", "LEFT")
 ACTION_ARROWS = ("^", ">", "v", "<")
+# Which way each action points, (dx, dy) in the post's coordinates (y up), for the pictures.
+ACTION_XY = ((0, 1), (1, 0), (0, -1), (-1, 0))
 
 # (row, col) displacement of each action; row 0 is the top row.
 _MOVES = ((-1, 0), (0, 1), (1, 0), (0, -1))
@@ -52,8 +62,8 @@ class Outcomes(NamedTuple):
     noisy: bool
 
 
-class TabularWorld:
-    """A finite world given by its transition table, with Gymnasium's environment interface.
+class TabularWorld(gymnasium.Env):
+    """A finite world given by its transition table: a Gymnasium environment.
 
     The base of every world of the course: ``GridWorld`` builds its table from a map,
     ``maximization_bias`` writes it out. Subclasses set the attributes below and call
@@ -69,9 +79,17 @@ class TabularWorld:
         terminal: mask of the terminal states, shape ``(n_states,)``.
         start_state: the state an episode starts in, unless it explores.
         outcomes: the table as an ``Outcomes`` bundle, for the loops that numba compiles.
-        np_random: the generator ``reset`` / ``step`` draw from.
+        np_random: the generator ``reset`` / ``step`` draw from (Gymnasium's: ``reset(seed=)``
+            reseeds it).
+        observation_space, action_space: ``Discrete(n_states)``, ``Discrete(n_actions)``.
+        render_mode: ``"ansi"`` (``render()`` returns the text picture), ``"rgb_array"``
+            (an image drawn by ``tdlib.plotting``) or None (text, as ``"ansi"``).
     """
 
+    metadata = {"render_modes": ["ansi", "rgb_array"], "render_fps": 4}
+    render_mode: str | None = None
+    action_names: Sequence[str] = ACTION_NAMES
+    action_xy: Sequence[tuple[int, int]] = ACTION_XY
     n_actions: int
     n_states: int
     P: list
@@ -113,7 +131,10 @@ class TabularWorld:
         return np.array([self.start_state], dtype=np.int64)
 
     def _tabulate_outcomes(self, reward_sd: np.ndarray | None = None) -> None:
-        """Build ``outcomes`` (and the ``outcome_*`` arrays ``tdlib.dp`` reads) from ``P``."""
+        """Build ``outcomes`` (and the ``outcome_*`` arrays ``tdlib.dp`` reads) from ``P``,
+        and Gymnasium's spaces."""
+        self.observation_space = spaces.Discrete(self.n_states)
+        self.action_space = spaces.Discrete(self.n_actions)
         k = max(len(outs) for row in self.P for outs in row)
         shape = (self.n_states, self.n_actions, k)
         self.reward_sd = (
@@ -154,7 +175,8 @@ class TabularWorld:
         """Start an episode.
 
         Args:
-            seed: reseeds ``env.np_random`` (a ``np.random.Generator``) when given.
+            seed: reseeds ``env.np_random`` (a ``np.random.Generator``) when given, as
+                ``gymnasium.Env.reset`` does.
             options: ``{"exploring_starts": True}`` draws the start uniformly among the
                 non-terminal states; ``{"start": ...}`` starts there (a grid takes a
                 cell ``(x, y)``, other worlds a state). Default: the start state.
@@ -162,8 +184,7 @@ class TabularWorld:
         Returns:
             ``(state, info)``; a grid's ``info`` is ``{"cell": (x, y)}``.
         """
-        if seed is not None:
-            self.np_random = np.random.default_rng(seed)
+        super().reset(seed=seed)
         options = dict(options or {})
         unknown = set(options) - {"exploring_starts", "start"}
         if unknown:
@@ -180,6 +201,21 @@ class TabularWorld:
             state = self.start_state
         self._state, self._elapsed = state, 0
         return state, self._info(state)
+
+    def render(self, state: int | None = None) -> str | np.ndarray:
+        """The world at ``state`` (default: the current state), as ``render_mode`` asks:
+        text, or with ``"rgb_array"`` an image of shape ``(height, width, 3)``, uint8."""
+        if state is None:
+            state = self._state
+        if self.render_mode == "rgb_array":
+            from tdlib.plotting import world_image  # matplotlib only when asked for
+
+            return world_image(self, state)
+        return self.render_text(state)
+
+    def render_text(self, state: int | None) -> str:
+        """The world as text: the state's number (a grid draws its map)."""
+        return f"{self.name}: state {state}"
 
     def step(self, action: int) -> tuple[int, float, bool, bool, dict[str, Any]]:
         """Take ``action`` and sample the outcome with ``env.np_random``.
@@ -208,7 +244,127 @@ class TabularWorld:
         return self._state, float(reward), bool(terminated), truncated, self._info(self._state)
 
 
-class GridWorld(TabularWorld):
+class GridCoordinates:
+    """Cells, text pictures and tables of a world laid out as a grid: the part of
+    ``GridWorld`` that a grid from Gymnasium (``from_gymnasium``) shares.
+
+    Needs ``n_rows``, ``n_cols``, ``grid`` (the map's rows), the ``obstacle``, ``cliff`` and
+    ``terminal`` masks and ``action_arrows`` (one character per action).
+    """
+
+    n_rows: int
+    n_cols: int
+    grid: Sequence[str]
+    obstacle: np.ndarray
+    cliff: np.ndarray
+    action_arrows: Sequence[str] = ACTION_ARROWS
+
+    # ----------------------------------------------------------------- coordinates
+    def to_state(self, cell: tuple[int, int]) -> int:
+        """The state of cell ``(x, y)`` in the post's coordinates (1-based, y up).
+
+        Raises:
+            ValueError: if the cell is not two integers, lies off the grid, or is the obstacle
+                or a cliff.
+        """
+        try:
+            x, y = cell
+            ok = int(x) == x and int(y) == y
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
+            raise ValueError(f"cell must be a pair of integers (x, y), got {cell!r}")
+        if not (1 <= x <= self.n_cols and 1 <= y <= self.n_rows):
+            raise ValueError(
+                f"cell {tuple(cell)!r} is off the grid: x must be in [1, {self.n_cols}] "
+                f"and y in [1, {self.n_rows}]"
+            )
+        state = (self.n_rows - int(y)) * self.n_cols + (int(x) - 1)
+        if self.blocked[state]:
+            kind = "the obstacle" if self.obstacle[state] else "a cliff cell"
+            raise ValueError(f"cell {tuple(cell)!r} is {kind}, not a state the agent can be in")
+        return state
+
+    def to_cell(self, state: int) -> tuple[int, int]:
+        """The post's ``(x, y)`` of ``state``."""
+        state = check_index("state", state, self.n_states)
+        row, col = divmod(state, self.n_cols)
+        return col + 1, self.n_rows - row
+
+    def to_row_col(self, state: int) -> tuple[int, int]:
+        """``(row, col)`` of ``state`` in the stored grid, row 0 at the top (for drawing)."""
+        return divmod(check_index("state", state, self.n_states), self.n_cols)
+
+    @property
+    def blocked(self) -> np.ndarray:
+        """Mask of the cells the agent is never in: the obstacle and cliff cells."""
+        return self.obstacle | self.cliff
+
+    def _info(self, state: int) -> dict[str, Any]:
+        return {"cell": self.to_cell(state)}
+
+    def _start_option(self, start: Any) -> int:
+        return self.to_state(start)
+
+    # ------------------------------------------------------------------- text
+    def render_text(self, state: int | None) -> str:
+        """The map as text in the post's layout, with ``R`` at ``state`` (None: no robot),
+        y labels on the left and x below."""
+        lines = []
+        for row in range(self.n_rows):
+            chars = (
+                "R" if row * self.n_cols + col == state else self.grid[row][col]
+                for col in range(self.n_cols)
+            )
+            lines.append(f"y={self.n_rows - row} " + "".join(f"{c:^5}" for c in chars))
+        lines.append("    " + "".join(f"{f'x={c + 1}':^5}" for c in range(self.n_cols)))
+        return "\n".join(lines)
+
+    def format_values(self, U: np.ndarray, decimals: int = 3) -> str:
+        """``U`` (shape ``(n_states,)``) as a text table in the grid's layout; the obstacle
+        prints as ``###``, cliff cells as ``~~~``."""
+        U = self._check_vector("U", U)
+        width = decimals + 3 + int(np.log10(max(1.0, np.abs(U[~self.blocked]).max())))
+        rows = []
+        for r in range(self.n_rows):
+            cells = []
+            for c in range(self.n_cols):
+                s = r * self.n_cols + c
+                mark = "#" if self.obstacle[s] else "~" if self.cliff[s] else ""
+                text = mark * min(width, 3) if mark else f"{U[s]:.{decimals}f}"
+                cells.append(text.rjust(width))
+            rows.append("  ".join(cells))
+        return "\n".join(rows)
+
+    def format_policy(self, policy: np.ndarray) -> str:
+        """An action per state (shape ``(n_states,)``) as arrows; ``*`` terminal, ``#`` obstacle,
+        ``C`` cliff."""
+        policy = self._check_vector("policy", policy)
+        rows = []
+        for r in range(self.n_rows):
+            cells = []
+            for c in range(self.n_cols):
+                s = r * self.n_cols + c
+                cells.append(
+                    "#"
+                    if self.obstacle[s]
+                    else "C"
+                    if self.cliff[s]
+                    else "*"
+                    if self.terminal[s]
+                    else self.action_arrows[check_index("action", policy[s], self.n_actions)]
+                )
+            rows.append(" ".join(cells))
+        return "\n".join(rows)
+
+    def _check_vector(self, name: str, x: np.ndarray) -> np.ndarray:
+        x = np.asarray(x)
+        if x.shape != (self.n_states,):
+            raise ValueError(f"{name} must have shape ({self.n_states},), got {x.shape}")
+        return x
+
+
+class GridWorld(GridCoordinates, TabularWorld):
     """A grid world built from a text map, with Gymnasium's environment interface.
 
     Description:
@@ -291,7 +447,6 @@ class GridWorld(TabularWorld):
         self.cell_reward = np.array([self._reward_of(c) for c in chars])
         self.P = self._transition_table()
         self._tabulate_outcomes()
-        self.np_random = np.random.default_rng()
         self._state: int | None = None
         self._elapsed = 0
 
@@ -302,47 +457,6 @@ class GridWorld(TabularWorld):
         if char in self.cliffs:
             return float(self.cliffs[char])
         return 0.0 if char == MAP_OBSTACLE else self.step_reward
-
-    # ----------------------------------------------------------------- coordinates
-    def to_state(self, cell: tuple[int, int]) -> int:
-        """The state of cell ``(x, y)`` in the post's coordinates (1-based, y up).
-
-        Raises:
-            ValueError: if the cell is not two integers, lies off the grid, or is the obstacle
-                or a cliff.
-        """
-        try:
-            x, y = cell
-            ok = int(x) == x and int(y) == y
-        except (TypeError, ValueError):
-            ok = False
-        if not ok:
-            raise ValueError(f"cell must be a pair of integers (x, y), got {cell!r}")
-        if not (1 <= x <= self.n_cols and 1 <= y <= self.n_rows):
-            raise ValueError(
-                f"cell {tuple(cell)!r} is off the grid: x must be in [1, {self.n_cols}] "
-                f"and y in [1, {self.n_rows}]"
-            )
-        state = (self.n_rows - int(y)) * self.n_cols + (int(x) - 1)
-        if self.blocked[state]:
-            kind = "the obstacle" if self.obstacle[state] else "a cliff cell"
-            raise ValueError(f"cell {tuple(cell)!r} is {kind}, not a state the agent can be in")
-        return state
-
-    def to_cell(self, state: int) -> tuple[int, int]:
-        """The post's ``(x, y)`` of ``state``."""
-        state = check_index("state", state, self.n_states)
-        row, col = divmod(state, self.n_cols)
-        return col + 1, self.n_rows - row
-
-    def to_row_col(self, state: int) -> tuple[int, int]:
-        """``(row, col)`` of ``state`` in the stored grid, row 0 at the top (for drawing)."""
-        return divmod(check_index("state", state, self.n_states), self.n_cols)
-
-    @property
-    def blocked(self) -> np.ndarray:
-        """Mask of the cells the agent is never in: the obstacle and cliff cells."""
-        return self.obstacle | self.cliff
 
     # ------------------------------------------------------------------ dynamics
     def _move(self, state: int, action: int) -> int:
@@ -382,73 +496,8 @@ class GridWorld(TabularWorld):
             return prob, self.start_state, reward, False
         return prob, cell, reward, bool(self.terminal[cell])
 
-    def _info(self, state: int) -> dict[str, Any]:
-        return {"cell": self.to_cell(state)}
-
-    def _start_option(self, start: Any) -> int:
-        return self.to_state(start)
-
-    # ------------------------------------------------------------------- text
-    def render(self, state: int | None = None) -> str:
-        """The map as text in the post's layout, with ``R`` at ``state`` (default: the
-        current state, if an episode is running), y labels on the left and x below."""
-        if state is None:
-            state = self._state
-        lines = []
-        for row in range(self.n_rows):
-            chars = (
-                "R" if row * self.n_cols + col == state else self.grid[row][col]
-                for col in range(self.n_cols)
-            )
-            lines.append(f"y={self.n_rows - row} " + "".join(f"{c:^5}" for c in chars))
-        lines.append("    " + "".join(f"{f'x={c + 1}':^5}" for c in range(self.n_cols)))
-        return "\n".join(lines)
-
-    def format_values(self, U: np.ndarray, decimals: int = 3) -> str:
-        """``U`` (shape ``(n_states,)``) as a text table in the grid's layout; the obstacle
-        prints as ``###``, cliff cells as ``~~~``."""
-        U = self._check_vector("U", U)
-        width = decimals + 3 + int(np.log10(max(1.0, np.abs(U[~self.blocked]).max())))
-        rows = []
-        for r in range(self.n_rows):
-            cells = []
-            for c in range(self.n_cols):
-                s = r * self.n_cols + c
-                mark = "#" if self.obstacle[s] else "~" if self.cliff[s] else ""
-                text = mark * min(width, 3) if mark else f"{U[s]:.{decimals}f}"
-                cells.append(text.rjust(width))
-            rows.append("  ".join(cells))
-        return "\n".join(rows)
-
-    def format_policy(self, policy: np.ndarray) -> str:
-        """An action per state (shape ``(n_states,)``) as arrows; ``*`` terminal, ``#`` obstacle,
-        ``C`` cliff."""
-        policy = self._check_vector("policy", policy)
-        rows = []
-        for r in range(self.n_rows):
-            cells = []
-            for c in range(self.n_cols):
-                s = r * self.n_cols + c
-                cells.append(
-                    "#"
-                    if self.obstacle[s]
-                    else "C"
-                    if self.cliff[s]
-                    else "*"
-                    if self.terminal[s]
-                    else ACTION_ARROWS[check_index("action", policy[s], self.n_actions)]
-                )
-            rows.append(" ".join(cells))
-        return "\n".join(rows)
-
-    def _check_vector(self, name: str, x: np.ndarray) -> np.ndarray:
-        x = np.asarray(x)
-        if x.shape != (self.n_states,):
-            raise ValueError(f"{name} must have shape ({self.n_states},), got {x.shape}")
-        return x
-
     def __str__(self) -> str:
-        return self.render()
+        return self.render_text(self._state)
 
     def __repr__(self) -> str:
         return (
@@ -463,7 +512,8 @@ def check_world(env: object) -> TabularWorld:
     if not isinstance(env, TabularWorld):
         raise ValueError(
             "env must be a tdlib world (tdlib.worlds.cleaning_robot(), random_walk(), "
-            f"cliff_walking(), maximization_bias() or a GridWorld), got {env!r}"
+            "cliff_walking(), maximization_bias() or a GridWorld; for a Gymnasium environment, "
+            f"tdlib.worlds.from_gymnasium(env)), got {env!r}"
         )
     return env
 
@@ -671,7 +721,6 @@ class MaximizationBias(TabularWorld):
         reward_sd = np.zeros((self.n_states, self.n_actions))
         reward_sd[self.B, :n_actions] = sd
         self._tabulate_outcomes(reward_sd)
-        self.np_random = np.random.default_rng()
         self._state: int | None = None
         self._elapsed = 0
 
@@ -680,3 +729,215 @@ class MaximizationBias(TabularWorld):
             f"maximization_bias(n_actions={int(self.n_actions_at[self.B])}, "
             f"mean={self.mean}, sd={self.sd})"
         )
+
+
+# ------------------------------------------------------------------ Gymnasium, both ways
+# The maximization-bias world is not among them: its state A has two actions and B has
+# ten, which a Gymnasium Discrete action space (the same actions in every state) cannot say.
+GYMNASIUM_IDS: dict[str, Callable[..., TabularWorld]] = {
+    "tdlib/CleaningRobot-v0": cleaning_robot,
+    "tdlib/CliffWalking-v0": cliff_walking,
+    "tdlib/RandomWalk-v0": random_walk,
+}
+
+
+def _made(factory: Callable[..., TabularWorld], render_mode: str | None = None, **kwargs):
+    """What ``gymnasium.make`` calls: the world from ``factory(**kwargs)``, rendering as
+    ``render_mode`` asks."""
+    if render_mode not in (None, *TabularWorld.metadata["render_modes"]):
+        raise ValueError(
+            f"render_mode must be one of {TabularWorld.metadata['render_modes']} or None, "
+            f"got {render_mode!r}"
+        )
+    world = factory(**kwargs)
+    world.render_mode = render_mode
+    return world
+
+
+def register_gymnasium() -> None:
+    """Register the course's worlds with Gymnasium (``import tdlib`` does it), so that
+    ``gymnasium.make("tdlib/CleaningRobot-v0")`` builds ``cleaning_robot()``; keyword
+    arguments go to the factory (``gymnasium.make("tdlib/RandomWalk-v0", n_states=19)``)."""
+    for env_id, factory in GYMNASIUM_IDS.items():
+        if env_id not in gymnasium.registry:
+            gymnasium.register(env_id, entry_point=functools.partial(_made, factory))
+
+
+# Gymnasium's toy-text grids: how to draw them (the map's characters) and which way each
+# of their actions points, as (dx, dy) in the post's coordinates (y up).
+_GYMNASIUM_GRIDS = {
+    "FrozenLakeEnv": (("LEFT", "DOWN", "RIGHT", "UP"), ((-1, 0), (0, -1), (1, 0), (0, 1))),
+    "CliffWalkingEnv": (ACTION_NAMES, ACTION_XY),
+}
+_ARROW_OF_XY = dict(zip(ACTION_XY, ACTION_ARROWS, strict=True))
+# Wrappers that leave the dynamics as unwrapped.P describes them.
+_TRANSPARENT_WRAPPERS = ("TimeLimit", "OrderEnforcing", "PassiveEnvChecker")
+
+
+def from_gymnasium(env: gymnasium.Env, *, name: str | None = None) -> GymnasiumWorld:
+    """A tdlib world with the dynamics of a Gymnasium environment, for ``run``, ``dp``, the
+    plots and the widgets.
+
+    The environment needs ``Discrete`` observation and action spaces and a transition
+    table ``env.unwrapped.P`` (``P[s][a] = [(prob, next_state, reward, terminated), ...]``,
+    as Gymnasium's toy-text environments have), and its first state must be uniform over
+    ``unwrapped.initial_state_distrib`` where it has one. States entered by a terminating
+    transition are the world's terminals. Actions keep Gymnasium's numbers, so a policy
+    learned on the world runs unchanged in the environment. FrozenLake and CliffWalking
+    come out as grids (``to_cell``, drawn as grids); others, like Taxi, as numbered states.
+
+    Args:
+        env: e.g. ``gymnasium.make("FrozenLake-v1")``; wrappers other than Gymnasium's
+            ``TimeLimit``, ``OrderEnforcing`` and ``PassiveEnvChecker`` are refused, since
+            ``P`` describes the environment without them.
+        name: the world's name (default: the environment's id).
+
+    Raises:
+        ValueError: naming what is missing: a discrete space, the P table, a uniform start,
+            or a termination that depends on more than the state entered.
+    """
+    wrapper = env
+    while isinstance(wrapper, gymnasium.Wrapper):
+        if type(wrapper).__name__ not in _TRANSPARENT_WRAPPERS:
+            raise ValueError(
+                f"env is wrapped in {type(wrapper).__name__}, which may change what "
+                "env.unwrapped.P describes; pass the environment without it"
+            )
+        wrapper = wrapper.env
+    base = env.unwrapped
+    for what, space in (("observation", env.observation_space), ("action", env.action_space)):
+        if not isinstance(space, spaces.Discrete) or space.start != 0:
+            raise ValueError(f"env's {what} space must be Discrete(n) from 0, got {space!r}")
+    P = getattr(base, "P", None)
+    if P is None:
+        raise ValueError(
+            f"env ({type(base).__name__}) has no transition table env.unwrapped.P "
+            "(P[s][a] = [(prob, next_state, reward, terminated), ...]): from_gymnasium reads "
+            "the dynamics from it, and Gymnasium's toy-text environments have one"
+        )
+    spec_id = env.spec.id if env.spec is not None else type(base).__name__
+    steps = env.spec.max_episode_steps if env.spec is not None else None
+    kind = GymnasiumGrid if type(base).__name__ in _GYMNASIUM_GRIDS else GymnasiumWorld
+    return kind(base, P, name=name or spec_id, max_steps=steps or 1000)
+
+
+class GymnasiumWorld(TabularWorld):
+    """A world whose table comes from a Gymnasium environment; build it with
+    ``from_gymnasium``.
+
+    Attributes:
+        starts: the states an episode may start in (uniformly), shape ``(n_starts,)``.
+        reachable: mask of the states an episode can be in or end in; the others are
+            ``blocked`` (never a start, not drawn).
+        source: the Gymnasium environment (unwrapped) it was built from.
+    """
+
+    @property
+    def blocked(self) -> np.ndarray:
+        """Mask of the states no episode reaches."""
+        return ~self.reachable
+
+    def __init__(self, base: gymnasium.Env, P: Mapping, *, name: str, max_steps: int) -> None:
+        self.name, self.source, self.max_steps = name, base, int(max_steps)
+        self.n_states, self.n_actions = int(base.observation_space.n), int(base.action_space.n)
+        self.P = [
+            [
+                [(float(p), int(n), float(r), bool(t)) for p, n, r, t in P[s][a]]
+                for a in range(self.n_actions)
+            ]
+            for s in range(self.n_states)
+        ]
+        self.starts = self._starts(base)
+        self.start_state = int(self.starts[0])
+        self.terminal, self.reachable = self._terminals()
+        self._tabulate_outcomes()
+        self._state: int | None = None
+        self._elapsed = 0
+
+    def _terminals(self) -> tuple[np.ndarray, np.ndarray]:
+        """(terminal, reachable) masks: the states an episode from ``starts`` can be in, and
+        those of them entered by a terminating transition. What follows a terminal (the
+        table's rows for it, such as FrozenLake's self-loops) and what no episode reaches
+        (Taxi's delivered passengers away from the taxi, CliffWalking's cliff) is ignored.
+
+        Raises:
+            ValueError: if a terminal is also entered without termination.
+        """
+        terminal = np.zeros(self.n_states, dtype=bool)
+        reachable = np.zeros(self.n_states, dtype=bool)
+        reachable[self.starts] = True
+        frontier = list(self.starts)
+        while frontier:
+            s = frontier.pop()
+            for outs in self.P[s]:
+                for p, n, _, t in outs:
+                    if p > 0 and t:
+                        terminal[n] = True
+                    elif p > 0 and not reachable[n]:
+                        reachable[n] = True
+                        frontier.append(n)
+        both = np.flatnonzero(terminal & reachable)
+        if both.size:
+            raise ValueError(
+                f"state {int(both[0])} is entered both with terminated=True and without: "
+                "tdlib's terminals are states, so the termination must depend on the state "
+                "entered only"
+            )
+        return terminal, reachable | terminal
+
+    def _starts(self, base: gymnasium.Env) -> np.ndarray:
+        isd = getattr(base, "initial_state_distrib", None)
+        if isd is None:
+            return np.array([int(base.reset(seed=0)[0])], dtype=np.int64)
+        isd = np.asarray(isd, dtype=float)
+        support = np.flatnonzero(isd > 0)
+        if not np.allclose(isd[support], 1.0 / support.size):
+            raise ValueError("env's initial_state_distrib must be uniform over its states")
+        return support.astype(np.int64)
+
+    def start_candidates(self, exploring_starts: bool) -> np.ndarray:
+        """All non-terminal states with exploring starts, else the environment's starts."""
+        return self.nonterminal_states if exploring_starts else self.starts
+
+    def reset(self, seed: int | None = None, options: dict[str, Any] | None = None):
+        """As ``TabularWorld.reset``; without options the first state is drawn uniformly
+        from ``starts``, as the environment draws it."""
+        state, info = super().reset(seed=seed, options=options)
+        if not options:
+            state = self._state = int(exploring_start(self.starts, self.np_random))
+        return state, info
+
+    def __repr__(self) -> str:
+        return f"from_gymnasium({self.name!r}: {self.n_states} states, {self.n_actions} actions)"
+
+
+class GymnasiumGrid(GridCoordinates, GymnasiumWorld):
+    """A grid from Gymnasium (FrozenLake, CliffWalking); build it with ``from_gymnasium``.
+
+    Cells and pictures as in ``GridWorld``: ``grid`` is the environment's map (FrozenLake's
+    ``S F H G``; for CliffWalking ``S``, ``.``, ``C`` for the cliff, ``G``), ``cliff`` marks
+    the cells the agent is never in, and the actions keep Gymnasium's order
+    (``action_names``).
+    """
+
+    def __init__(self, base: gymnasium.Env, P: Mapping, *, name: str, max_steps: int) -> None:
+        super().__init__(base, P, name=name, max_steps=max_steps)
+        self.action_names, self.action_xy = _GYMNASIUM_GRIDS[type(base).__name__]
+        self.action_arrows = tuple(_ARROW_OF_XY[xy] for xy in self.action_xy)
+        self.cliff = ~self.reachable  # CliffWalking's cliff: stepping in sends you back
+        if hasattr(base, "desc"):
+            self.grid = tuple(bytes(row).decode() for row in base.desc)
+        else:
+            rows, cols = base.shape
+            chars = np.where(self.cliff.reshape(rows, cols), "C", ".")
+            chars.flat[self.start_state] = "S"
+            chars.flat[np.flatnonzero(self.terminal)] = "G"
+            self.grid = tuple("".join(row) for row in chars)
+        self.n_rows, self.n_cols = len(self.grid), len(self.grid[0])
+        self.obstacle = np.zeros(self.n_states, dtype=bool)
+        self.cell_reward = np.array([self._reward_into(s) for s in range(self.n_states)])
+
+    def _reward_into(self, state: int) -> float:
+        """The reward of the transitions into ``state`` (0 if none reaches it)."""
+        rewards = [r for row in self.P for outs in row for p, n, r, _ in outs if n == state]
+        return float(rewards[0]) if rewards else 0.0
