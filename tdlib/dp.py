@@ -122,6 +122,35 @@ def policy_evaluation(
     return _in_convention(env, V, gamma, convention)
 
 
+def horizon_value(env, policy: np.ndarray, horizon: int, gamma: float = 1.0) -> np.ndarray:
+    """The expected discounted return of the first ``horizon`` steps under ``policy``, in
+    the ``"td"`` convention: ``horizon`` Bellman backups from zero (Sutton & Barto 2018,
+    eq. 4.5, stopped after ``horizon`` sweeps).
+
+    An episode cut off after ``horizon`` steps (Gymnasium's ``TimeLimit``: FrozenLake-v1
+    stops at 100) earns exactly this; where the only reward is 1 on reaching the goal, it
+    is the probability of reaching it in time.
+
+    Args:
+        env: a world.
+        policy: an action per state, shape ``(n_states,)``, or action probabilities,
+            shape ``(n_states, n_actions)``.
+        horizon: the number of steps, an integer >= 0.
+        gamma: discount factor in [0, 1].
+
+    Returns:
+        Values, shape ``(n_states,)`` (0 on terminals).
+    """
+    gamma = check_gamma(gamma)
+    if isinstance(horizon, bool) or not isinstance(horizon, (int, np.integer)) or horizon < 0:
+        raise ValueError(f"horizon must be an integer >= 0, got {horizon!r}")
+    probs = policy_probabilities(env, policy)
+    V = np.zeros(env.n_states)
+    for _ in range(horizon):
+        V = (probs * action_values(env, V, gamma)).sum(axis=1)
+    return V
+
+
 def greedy_policy(env, U: np.ndarray, gamma: float, *, convention: str = "utility") -> np.ndarray:
     """The policy that is greedy with respect to ``U``.
 

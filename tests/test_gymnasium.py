@@ -223,3 +223,35 @@ def test_a_policy_learned_in_tdlib_runs_in_gymnasium_unchanged():
         total, done = total + reward, terminated or truncated
     assert total == 1.0
     assert random_policy(world).shape == (world.n_states, world.n_actions)
+
+
+def test_the_step_through_and_the_plots_work_on_a_gymnasium_grid():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from tdlib.plotting import plot_policy, plot_values
+    from tdlib.widgets import ControlStepThrough
+
+    lake = from_gymnasium(gymnasium.make("FrozenLake-v1"))
+    widget = ControlStepThrough(
+        lake, algorithm="q_learning", alpha=0.5, gamma=0.9, epsilon=0.1, seed=0
+    )
+    before = widget.image.value
+    for _ in range(3):
+        widget.step_button.click()
+    assert widget.image.value != before
+    assert any(name in widget.arithmetic.value for name in lake.action_names)
+    plot_values(lake, np.linspace(0, 1, lake.n_states))
+    plot_policy(lake, np.full(lake.n_states, 2))  # RIGHT in FrozenLake's order
+
+
+def test_horizon_value_counts_only_the_first_steps():
+    lake = from_gymnasium(gymnasium.make("FrozenLake-v1", is_slippery=False))
+    right, down = 2, 1
+    policy = np.array([right, right, down, 0, 0, 0, down, 0, 0, 0, down, 0, 0, 0, right, 0])
+    # from the start: 0 -> 1 -> 2 -> 6 -> 10 -> 14 -> 15, the goal in six steps
+    values = [dp.horizon_value(lake, policy, h)[0] for h in (0, 5, 6, 100)]
+    assert values == [0.0, 0.0, 1.0, 1.0]
+    assert dp.horizon_value(lake, policy, 3, gamma=0.5)[10] == 0.5  # two steps: 0.5 * 1
+    with pytest.raises(ValueError, match="horizon must be an integer >= 0, got -1"):
+        dp.horizon_value(lake, policy, -1)
