@@ -90,6 +90,7 @@ class TabularWorld(gymnasium.Env):
     render_mode: str | None = None
     action_names: Sequence[str] = ACTION_NAMES
     action_xy: Sequence[tuple[int, int]] = ACTION_XY
+    stay_on_missing_actions: bool = False
     n_actions: int
     n_states: int
     P: list
@@ -163,6 +164,8 @@ class TabularWorld(gymnasium.Env):
         )
 
     def _info(self, state: int) -> dict[str, Any]:
+        if self.stay_on_missing_actions:
+            return {"action_mask": self.action_mask[state].astype(np.int8)}
         return {}
 
     def _start_option(self, start: Any) -> int:
@@ -223,21 +226,34 @@ class TabularWorld(gymnasium.Env):
         Returns:
             ``(state, reward, terminated, truncated, info)``.
 
+        An action of ``action_space`` that the current state does not have (only the
+        maximization-bias world has such states) raises, unless ``stay_on_missing_actions``
+        is set, as ``gymnasium.make`` sets it: then the agent stays where it is, with
+        reward 0, since Gymnasium requires every action of a ``Discrete`` space to be
+        valid in every state (Taxi treats its illegal moves alike); ``info["action_mask"]``
+        then says which actions are the state's own.
+
         Raises:
-            ValueError: for an action the current state does not have, or a step before
-                ``reset`` or after the episode ended.
+            ValueError: for an action the current state does not have (see above), or a
+                step before ``reset`` or after the episode ended.
         """
         if self._state is None:
             raise ValueError("step() called before reset(); call env.reset() first")
-        action = check_index("action", action, int(self.n_actions_at[self._state]))
+        own = int(self.n_actions_at[self._state])
+        action = check_index(
+            "action", action, self.n_actions if self.stay_on_missing_actions else own
+        )
         if self.terminal[self._state] or self._elapsed >= self.max_steps:
             raise ValueError(
                 f"step() called after the episode ended (in state {self._state}, "
                 f"after {self._elapsed} steps); call env.reset() first"
             )
-        nxt, reward, terminated = sample_transition(
-            self.outcomes, self._state, action, self.np_random
-        )
+        if action >= own:
+            nxt, reward, terminated = self._state, 0.0, False
+        else:
+            nxt, reward, terminated = sample_transition(
+                self.outcomes, self._state, action, self.np_random
+            )
         self._state = int(nxt)
         self._elapsed += 1
         truncated = not terminated and self._elapsed >= self.max_steps
@@ -724,6 +740,10 @@ class MaximizationBias(TabularWorld):
         self._state: int | None = None
         self._elapsed = 0
 
+    def render_text(self, state: int | None) -> str:
+        where = "no episode" if state is None else self.state_names[state]
+        return f"maximization bias: {where}"
+
     def __repr__(self) -> str:
         return (
             f"maximization_bias(n_actions={int(self.n_actions_at[self.B])}, "
@@ -732,18 +752,18 @@ class MaximizationBias(TabularWorld):
 
 
 # ------------------------------------------------------------------ Gymnasium, both ways
-# The maximization-bias world is not among them: its state A has two actions and B has
-# ten, which a Gymnasium Discrete action space (the same actions in every state) cannot say.
 GYMNASIUM_IDS: dict[str, Callable[..., TabularWorld]] = {
     "tdlib/CleaningRobot-v0": cleaning_robot,
     "tdlib/CliffWalking-v0": cliff_walking,
     "tdlib/RandomWalk-v0": random_walk,
+    "tdlib/MaximizationBias-v0": maximization_bias,
 }
 
 
 def _made(factory: Callable[..., TabularWorld], render_mode: str | None = None, **kwargs):
     """What ``gymnasium.make`` calls: the world from ``factory(**kwargs)``, rendering as
-    ``render_mode`` asks."""
+    ``render_mode`` asks, and taking every action of its action space in every state
+    (``TabularWorld.step``)."""
     if render_mode not in (None, *TabularWorld.metadata["render_modes"]):
         raise ValueError(
             f"render_mode must be one of {TabularWorld.metadata['render_modes']} or None, "
@@ -751,6 +771,7 @@ def _made(factory: Callable[..., TabularWorld], render_mode: str | None = None, 
         )
     world = factory(**kwargs)
     world.render_mode = render_mode
+    world.stay_on_missing_actions = bool((world.n_actions_at < world.n_actions).any())
     return world
 
 

@@ -18,6 +18,7 @@ from tdlib.worlds import (
     cleaning_robot,
     cliff_walking,
     from_gymnasium,
+    maximization_bias,
 )
 
 TOY_TEXT = [
@@ -46,8 +47,23 @@ def test_every_course_world_passes_gymnasiums_check_without_a_warning(env_id, re
     picture = env.render()
     if render_mode == "rgb_array":
         assert picture.dtype == np.uint8 and picture.ndim == 3 and picture.shape[2] == 3
-    elif render_mode == "ansi":
-        assert "R" in picture
+    else:
+        assert isinstance(picture, str) and picture
+
+
+def test_made_through_gymnasium_a_state_takes_every_action_and_masks_its_own():
+    env = gymnasium.make("tdlib/MaximizationBias-v0").unwrapped
+    state, info = env.reset(seed=0)
+    assert state == env.A and info["action_mask"].tolist() == [1, 1] + [0] * 8
+    state, reward, terminated, truncated, info = env.step(5)  # stays, as Taxi's illegal moves do
+    assert (state, reward, terminated, truncated) == (env.A, 0.0, False, False)
+    assert info["action_mask"].tolist() == [1, 1] + [0] * 8
+    state, _, _, _, info = env.step(0)  # LEFT_OF_A
+    assert state == env.B and info["action_mask"].all()
+    strict = maximization_bias()  # tdlib's own use stays strict
+    strict.reset(seed=0)
+    with pytest.raises(ValueError, match=r"action must be an integer in \[0, 1\], got 5"):
+        strict.step(5)
 
 
 def test_gymnasium_make_builds_the_course_world_with_its_arguments():
