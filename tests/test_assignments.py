@@ -23,11 +23,13 @@ BEGIN, END = "### BEGIN SOLUTION", "### END SOLUTION"
 pytestmark = pytest.mark.xdist_group("nbgrader")
 
 
-def nbgrader(folder: Path, *args: str) -> subprocess.CompletedProcess:
+def nbgrader(folder: Path, *args: str) -> None:
+    """Run ``nbgrader ARGS`` in ``folder`` as a teacher or learner would; it must succeed."""
     env = {**os.environ, "PATH": f"{CLASSROOM}{os.pathsep}{os.environ['PATH']}"}
-    return subprocess.run(
+    done = subprocess.run(
         [CLASSROOM / "nbgrader", *args], cwd=folder, env=env, capture_output=True, text=True
     )
+    assert done.returncode == 0, f"nbgrader {' '.join(args)}:\n{done.stdout}{done.stderr}"
 
 
 def notebooks(folder: Path) -> dict[str, nbformat.NotebookNode]:
@@ -76,8 +78,7 @@ def hand_in(course: Path, student: str, answered: bool) -> None:
 
 def scores(course: Path) -> dict[tuple[str, str], dict[str, str]]:
     """(student, assignment) -> the row nbgrader exports for it."""
-    done = nbgrader(course, "export", "--to", str(course / "grades.csv"))
-    assert done.returncode == 0, done.stdout + done.stderr
+    nbgrader(course, "export", "--to", str(course / "grades.csv"))
     with open(course / "grades.csv") as f:
         return {(row["student_id"], row["assignment"]): row for row in csv.DictReader(f)}
 
@@ -102,8 +103,7 @@ def grades(course) -> dict[tuple[str, str], dict[str, str]]:
     hand_in(course, "blank", answered=False)
     hand_in(course, "worked", answered=True)
     for student in ("blank", "worked"):
-        done = nbgrader(course, "autograde", "*", "--student", student)
-        assert done.returncode == 0, done.stdout + done.stderr
+        nbgrader(course, "autograde", "*", "--student", student)
     return scores(course)
 
 
@@ -190,8 +190,7 @@ def test_an_assignment_goes_out_and_comes_back_through_the_exchange(course, tmp_
         (teacher, "release_assignment", name),
         (home, "fetch_assignment", name),
     ]:
-        done = nbgrader(folder, *command, *via)
-        assert done.returncode == 0, done.stdout + done.stderr
+        nbgrader(folder, *command, *via)
     fetched = home / name / f"{name}.ipynb"
     released = nbformat.read(teacher / "release" / name / f"{name}.ipynb", as_version=4)
     nb = nbformat.read(fetched, as_version=4)
@@ -203,8 +202,7 @@ def test_an_assignment_goes_out_and_comes_back_through_the_exchange(course, tmp_
         (teacher, "collect", name),
         (teacher, "autograde", name),
     ]:
-        done = nbgrader(folder, *command, *via)
-        assert done.returncode == 0, done.stdout + done.stderr
+        nbgrader(folder, *command, *via)
     row = scores(teacher)[(getpass.getuser(), name)]
     assert float(row["max_score"]) > 0
     assert float(row["score"]) == float(row["max_score"]), row

@@ -158,49 +158,66 @@ def without_solutions_link(source: str) -> str:
     return "\n".join(line for line in source.splitlines() if "](solutions/" not in line)
 
 
+def answer_tests(checked: list[tuple[str, str]]) -> list:
+    """A test cell per ``check_answer`` of an answer cell: prints the feedback, asserts it."""
+    return [
+        test_cell(
+            f'feedback = check_answer("{exercise_id}", {variable})\nprint(feedback)\n'
+            "assert feedback, 'not right yet: the hint above says where to look'",
+            f"check_{variable}",
+            ANSWER_POINTS,
+        )
+        for exercise_id, variable in checked
+    ]
+
+
+def rule_tests(cell) -> list:
+    """A test cell per ``check_rule`` call of a check cell: asserts the rule passes."""
+    code = python_of(cell)
+    tests = []
+    for call in calls_of(ast.parse(code), "check_rule"):
+        name = ast.get_source_segment(code, call.args[0])
+        tests.append(
+            test_cell(
+                f"assert {ast.get_source_segment(code, call)}, (\n    '{name} does not pass its "
+                "check yet: the report above names the case and gives a hint'\n)",
+                f"check_{name}",
+                RULE_POINTS,
+            )
+        )
+    return tests
+
+
+def source_cells(cell, bodies, answers) -> list:
+    """What one code cell of a course notebook becomes in the source version: a stub with
+    its solution region (marked as an answer), an answer cell with its region and a test
+    per number, a check cell followed by its test, or the cell itself."""
+    stub = stub_with_solution(cell, bodies)
+    if stub is not None:
+        cell.source = stub
+        mark(cell, f"write_{function_name(cell)}")
+        return [cell]
+    answered = answers_with_solution(cell, answers)
+    if answered is not None:
+        cell.source, checked = answered
+        mark(cell, "answer_" + "_".join(v for _, v in checked))
+        return [cell, *answer_tests(checked)]
+    return [cell, *rule_tests(cell)]
+
+
 def source_notebook(course, solutions):
     """The nbgrader source version of a course notebook, or None if nothing in it is
     written by the learner."""
     bodies, answers = solution_bodies(solutions), answer_solutions(solutions)
     nb = nbformat.v4.new_notebook(metadata=dict(course.metadata))
-    graded = False
     for cell in course.cells:
         cell = nbformat.from_dict(dict(cell))
         if cell.cell_type == "markdown":
             cell.source = without_solutions_link(cell.source)
             nb.cells.append(cell)
-            continue
-        stub = stub_with_solution(cell, bodies)
-        answered = answers_with_solution(cell, answers)
-        if stub is not None:
-            cell.source = stub
-            mark(cell, f"write_{function_name(cell)}")
-            graded = True
-        elif answered is not None:
-            cell.source, checked = answered
-            mark(cell, "answer_" + "_".join(v for _, v in checked))
-            graded = True
-        nb.cells.append(cell)
-        for exercise_id, variable in answered[1] if answered else ():
-            nb.cells.append(
-                test_cell(
-                    f'feedback = check_answer("{exercise_id}", {variable})\nprint(feedback)\n'
-                    "assert feedback, 'not right yet: the hint above says where to look'",
-                    f"check_{variable}",
-                    ANSWER_POINTS,
-                )
-            )
-        for call in calls_of(ast.parse(python_of(cell)), "check_rule"):
-            rule = ast.get_source_segment(python_of(cell), call)
-            name = ast.get_source_segment(python_of(cell), call.args[0])
-            nb.cells.append(
-                test_cell(
-                    f"assert {rule}, (\n    '{name} does not pass its check yet: the report "
-                    "above names the case and gives a hint'\n)",
-                    f"check_{name}",
-                    RULE_POINTS,
-                )
-            )
+        else:
+            nb.cells += source_cells(cell, bodies, answers)
+    graded = any("nbgrader" in c.metadata for c in nb.cells)
     return clean(nb) if graded else None
 
 
