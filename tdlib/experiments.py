@@ -45,7 +45,13 @@ from tdlib.algorithms import (
 )
 from tdlib.dp import policy_probabilities
 from tdlib.rules import LOG_FIELDS, Log
-from tdlib.validation import check_in_range, check_positive_int
+from tdlib.validation import (
+    GIB,
+    check_fits_in_memory,
+    check_in_range,
+    check_positive_int,
+    memory_available,
+)
 from tdlib.worlds import Outcomes, check_world
 
 PREDICTION_ALGORITHMS = names(PREDICTION)
@@ -313,7 +319,9 @@ def run(
 
     Raises:
         ValueError: for an unknown algorithm, an argument the algorithm does not take, or
-            one outside its range.
+            one outside its range; and, before any work, when the result would need more
+            memory than the process can have (``record_every=1`` on a long run), with the
+            size and a ``record_every`` that fits.
         DivergenceError: when the values become inf or NaN, naming the algorithm, the
             run, the episode and the parameters.
     """
@@ -498,6 +506,46 @@ def initial_values(env, init, runs: int, table_shape: tuple[int, ...]) -> np.nda
     return values
 
 
+def check_result_memory(
+    entry: Algorithm, hyper: Hyper, runs: int, episodes: int, n_records: int, table: int
+) -> None:
+    """Refuse, before any work, a run whose arrays need more memory than the process can
+    have (``tdlib.validation.memory_available``); the message gives the size and how to
+    record less.
+
+    Counted: the values, the history (``runs x n_records x table`` float64), the returns
+    and lengths (4 bytes each per episode and run), Double Q-learning's second tables and
+    each run's episode buffers.
+    """
+    record = runs * table * 8
+    others = (
+        record * (1 + (2 if entry.tables == 2 else 0))
+        + runs * episodes * 8
+        + runs * ((hyper.max_steps + 1) * 24 + table * 8)
+    )
+    history = n_records * record
+    room = memory_available()
+    if room is None or history + others <= room:
+        return
+    records_that_fit = (room // 2 - others) // record  # leave half for the rest of the work
+    advice = (
+        f"the history alone is {history / GIB:.1f} GiB ({runs} runs x {n_records:,} records x "
+        f"{table} values x 8 bytes): "
+        + (
+            f"record less often (record_every={-(-episodes // (records_that_fit - 1)):,} or "
+            "more fits), or run fewer runs"
+            if records_that_fit >= 2
+            else "run fewer runs or episodes"
+        )
+    )
+    check_fits_in_memory(
+        f"run({entry.name!r}, episodes={episodes:,}, runs={runs}, "
+        f"record_every={hyper.record_every})",
+        history + others,
+        advice,
+    )
+
+
 def _prepare(algorithm: str, env, **kw) -> Prepared:
     """Validate ``run``'s arguments and allocate every array the loops write."""
     env = check_world(env)
@@ -540,11 +588,12 @@ def _prepare(algorithm: str, env, **kw) -> Prepared:
             f"than {BATCH_CAPACITY:,}; lower episodes or max_steps"
         )
 
+    n_records = episodes // hyper.record_every + 1 if hyper.record_every else 0
+    check_result_memory(entry, hyper, runs, episodes, n_records, int(np.prod(table_shape)))
     sequence = np.random.SeedSequence(seed)
     rngs = [np.random.default_rng(child) for child in sequence.spawn(runs)]
     values = initial_values(env, kw["init"], runs, table_shape)
     init = float(kw["init"]) if np.ndim(kw["init"]) == 0 else values.copy()
-    n_records = episodes // hyper.record_every + 1 if hyper.record_every else 0
     history = np.zeros((runs, n_records, *table_shape))
     if n_records:
         history[:, 0] = values

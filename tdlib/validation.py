@@ -85,3 +85,59 @@ def all_finite(x: np.ndarray) -> bool:
         if not math.isfinite(x[i]):
             return False
     return True
+
+
+GIB = 2**30
+
+
+def memory_available() -> int | None:
+    """Bytes this process can still allocate: the least of the memory the machine has
+    available (``MemAvailable``), what the address-space limit (``ulimit -v``) leaves, and
+    what the process's cgroup limit leaves (a JupyterHub spawner's per-user limit is one);
+    None where none of them can be read (not Linux)."""
+    import os
+    import resource
+
+    found = []
+    try:
+        with open("/proc/meminfo") as f:
+            found += [int(line.split()[1]) * 1024 for line in f if line.startswith("MemAvailable:")]
+    except OSError:
+        pass
+    soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+    if soft != resource.RLIM_INFINITY:
+        try:
+            with open("/proc/self/statm") as f:
+                used = int(f.read().split()[0]) * os.sysconf("SC_PAGE_SIZE")
+        except OSError:
+            used = 0
+        found.append(soft - used)
+    found += _cgroup_room()
+    return min(found) if found else None
+
+
+def _cgroup_room() -> list[int]:
+    """[limit - usage] of the process's cgroup (v2) when it has a memory limit, else []."""
+    try:
+        with open("/proc/self/cgroup") as f:
+            path = next(line.split(":", 2)[2].strip() for line in f if line.startswith("0::"))
+        folder = f"/sys/fs/cgroup{path}"
+        with open(f"{folder}/memory.max") as f:
+            limit = f.read().strip()
+        with open(f"{folder}/memory.current") as f:
+            current = int(f.read())
+    except (OSError, StopIteration, ValueError):
+        return []
+    return [] if limit == "max" else [int(limit) - current]
+
+
+def check_fits_in_memory(what: str, needed: int, advice: str) -> None:
+    """``ValueError`` before any work when ``needed`` bytes are more than the process can
+    have (``memory_available``): allocating them would get the kernel killed when the
+    memory fills, and the learner's unsaved work with it."""
+    room = memory_available()
+    if room is not None and needed > room:
+        raise ValueError(
+            f"{what} needs {needed / GIB:.1f} GiB, more than this process can have "
+            f"({max(room, 0) / GIB:.1f} GiB): {advice}"
+        )

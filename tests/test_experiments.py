@@ -1,3 +1,4 @@
+import textwrap
 from unittest import mock
 
 import numpy as np
@@ -332,3 +333,49 @@ def test_one_algorithms_cached_code_does_not_stand_in_for_anothers(tmp_path):
     (td0_first,) = values("td0")  # compiles TD(0) and caches it
     mc, td0_from_cache = values("mc", "td0")  # compiles MC, then loads TD(0)
     assert td0_from_cache == td0_first and mc != td0_first
+
+
+def test_a_run_whose_history_cannot_fit_is_refused_before_any_work():
+    env = cleaning_robot()
+    with pytest.raises(ValueError, match=r"needs 365\.1 GiB, more than this process can have") as e:
+        run(
+            "q_learning",
+            env,
+            episodes=10_000_000,
+            runs=100,
+            record_every=1,
+            alpha=0.1,
+            gamma=0.9,
+            epsilon=0.1,
+        )
+    assert "the history alone is 357.6 GiB (100 runs x 10,000,001 records" in str(e.value)
+    every = int(str(e.value).split("record_every=")[2].split(" ")[0].replace(",", ""))
+    from tdlib.validation import memory_available
+
+    needed = 100 * (10_000_000 // every + 1) * 48 * 8 + 100 * 10_000_000 * 8
+    assert needed < memory_available()  # the advice fits
+
+
+def test_the_memory_check_reads_the_processs_own_limit():
+    """Under ``ulimit -v`` (as a hub may set per learner) the limit, not the machine's
+    memory, decides: a run that fits the machine but not the limit is refused."""
+    import subprocess
+    import sys
+
+    script = textwrap.dedent(
+        """
+        import resource
+        resource.setrlimit(resource.RLIMIT_AS, (6 * 2**30, resource.RLIM_INFINITY))
+        from tdlib.experiments import run
+        from tdlib.worlds import cleaning_robot
+        kw = dict(alpha=0.1, gamma=0.9, epsilon=0.1, progress=False, compiled=False)
+        run("q_learning", cleaning_robot(), episodes=10, runs=2, record_every=1, **kw)
+        try:
+            run("q_learning", cleaning_robot(), episodes=2_000_000, runs=10, record_every=1, **kw)
+        except ValueError as e:
+            print(e)
+        """
+    )
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert "needs 7.3 GiB, more than this process can have" in done.stdout
