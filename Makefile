@@ -21,7 +21,7 @@ test: $(STAMP) $(CLASSROOM_STAMP)
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest tests --ignore=tests/browser --ignore=tests/test_figures.py \
 		--ignore=tests/test_site.py --ignore=tests/test_notebook_widgets.py \
-		--ignore=tests/test_assignments.py
+		--ignore=tests/test_assignments.py --ignore=tests/test_precompile.py
 
 html: $(STAMP)
 	$(BIN)/python -m tdlib.site site $(if $(filter no,$(SOLUTIONS)),--no-solutions)

@@ -5,7 +5,8 @@ process, the env-steps per second of ``tdlib.experiments.run`` on one core, comp
 uncompiled (the very same loops and rules run as plain Python, one generator draw per
 random decision), and prints their ratio. Then: a learner's Q-learning rule run compiled
 against the built-in one, the compile time with an empty cache (in a fresh process), the
-post's heaviest experiment on all cores, the step-through widget's redraw, and Q-learning
+post's heaviest experiment on all cores, the step-through widget's redraw, a new learner's
+first run of every algorithm with and without ``tdlib.precompile``, and Q-learning
 on Gymnasium's Taxi (``from_gymnasium``) against stepping Taxi itself in Python. The table
 is written into README.md between the ``bench`` markers.
 """
@@ -113,6 +114,50 @@ def cold_compile_seconds() -> float:
     return float(out.stdout.split()[-1])
 
 
+def first_runs_seconds(algorithms: tuple[str, ...]) -> tuple[float, float]:
+    """Seconds a new learner (a fresh process with an empty cache) takes for the first
+    run of each of ``algorithms`` (one episode each): (without ``tdlib.precompile``,
+    with it)."""
+    script = (
+        "import sys, time; from tdlib.bench import settings; from tdlib.experiments import run; "
+        "from tdlib.worlds import cleaning_robot; env = cleaning_robot(); "
+        "t = time.perf_counter(); "
+        "[run(a, env, episodes=1, **settings(a, env)) for a in sys.argv[1:]]; "
+        "print(time.perf_counter() - t)"
+    )
+    seconds = []
+    with tempfile.TemporaryDirectory() as scratch:
+        shared = Path(scratch) / "precompiled"
+        subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "tdlib.precompile",
+                "--folder",
+                str(shared),
+                "--algorithms",
+                *algorithms,
+            ],
+            check=True,
+            capture_output=True,
+        )
+        for learner, precompiled in (("without", Path(scratch) / "none"), ("with", shared)):
+            env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+            env |= {
+                "XDG_CACHE_HOME": str(Path(scratch) / learner),
+                "TDLIB_PRECOMPILED": str(precompiled),
+            }
+            out = subprocess.run(
+                [sys.executable, "-c", script, *algorithms],
+                env=env,
+                capture_output=True,
+                text=True,
+                check=True,
+            )
+            seconds.append(float(out.stdout.split()[-1]))
+    return seconds[0], seconds[1]
+
+
 def heaviest_experiment(env, runs: int, episodes: int) -> tuple[float, int]:
     """Seconds and env steps for the post's Q-learning with the adversarial mu."""
     kw = {
@@ -202,6 +247,8 @@ def main() -> None:
     seconds, steps = heaviest_experiment(env, heavy_runs, heavy_episodes)
     redraw = widget_redraw_ms()
     taxi, taxi_python = taxi_steps_per_second(2_000 if args.quick else 20_000)
+    first = ("td0", "sarsa") if args.quick else NAMES
+    compiling, precompiled = first_runs_seconds(first)
     lines = [
         *rows,
         "",
@@ -217,6 +264,9 @@ def main() -> None:
         f"({steps / seconds / 1e6:.1f} M env-steps/s).",
         f"TD(0) step-through widget, one Step click redrawn in the kernel: {redraw:.0f} ms "
         "(median).",
+        f"A new learner's first run of each of the {len(first)} algorithms (a fresh process, "
+        f"empty cache), one episode each: {compiling:.0f} s compiling, {precompiled:.1f} s "
+        "after the teacher's `python -m tdlib.precompile`.",
         f"Q-learning on Gymnasium's Taxi-v4 (`from_gymnasium`, 500 states, 6 actions), one "
         f"core: {taxi / 1e6:.1f} M env-steps/s, {taxi / speed['q_learning']:.2f} of its speed "
         f"on the 4x3 world; Taxi's own `env.step` from a Python loop: {taxi_python / 1e3:.0f} k "

@@ -16,6 +16,7 @@ import functools
 import hashlib
 import os
 import re
+import shutil
 import tempfile
 import threading
 import time
@@ -133,15 +134,38 @@ _KERNEL_MODULES = (
 
 
 @functools.cache
-def _cache_dir() -> str:
-    """A numba cache folder keyed by the source of the modules the kernels compile
-    (numba's own cache checks only the timestamp of the file holding the compiled
-    function, not the rules it calls); older folders of tdlib's are removed."""
+def cache_name() -> str:
+    """The name of the numba cache folder for this tdlib: keyed by the source of the
+    modules the kernels compile (numba's own cache checks only the timestamp of the file
+    holding the compiled function, not the rules it calls) and numba's version."""
     source = hashlib.sha256()
     here = Path(__file__).parent
     for module in _KERNEL_MODULES:
         source.update((here / f"{module}.py").read_bytes())
-    name = f"numba-{numba.__version__}-{source.hexdigest()[:16]}"
+    return f"numba-{numba.__version__}-{source.hexdigest()[:16]}"
+
+
+def _copy_precompiled(folder: Path) -> None:
+    """Copy into ``folder`` the kernels ``python -m tdlib.precompile`` left for this tdlib
+    (``tdlib.precompile.precompiled_root()``) that ``folder`` does not have yet."""
+    from tdlib.precompile import precompiled_root
+
+    shared = precompiled_root() / folder.name
+    if not shared.is_dir() or shared.resolve() == folder.resolve():
+        return
+    for kernel in shared.iterdir():
+        if kernel.is_dir() and not (folder / kernel.name).exists():
+            try:
+                shutil.copytree(kernel, folder / kernel.name)
+            except OSError:
+                pass  # a copy half made by a parallel process: numba compiles instead
+
+
+@functools.cache
+def _cache_dir() -> str:
+    """The user's numba cache folder for this tdlib (``cache_name()``), seeded from the
+    precompiled kernels where a teacher made them; older folders of tdlib's are removed."""
+    name = cache_name()
     for base in (
         Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")),
         Path(tempfile.gettempdir()),
@@ -153,6 +177,7 @@ def _cache_dir() -> str:
             continue
         if os.access(folder, os.W_OK):
             _prune(folder)
+            _copy_precompiled(folder)
             return str(folder)
     return str(folder)
 
