@@ -65,7 +65,7 @@ def test_a_new_learner_loads_the_precompiled_kernels_instead_of_compiling(tmp_pa
         assert (hits, misses) == (1, 0), f"{algorithm}: alice compiled it ({with_it})"
         hits, misses, _ = without[algorithm]
         assert (hits, misses) == (0, 1), f"{algorithm}: bob found a cache ({without})"
-    # the second learner's cache was seeded from the shared folder, which kept its own
+    # alice's own cache now holds the kernels, copied from the shared folder
     assert any((tmp_path / "alice" / "tdlib").rglob("*.nbc"))
     print(
         {
