@@ -4,17 +4,21 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
-# The classroom's tools (nbgrader), in an environment of their own so that learners'
-# JupyterLab stays as environment.txt makes it: classroom/requirements.txt.
+# The classroom's tools (nbgrader, JupyterHub), in an environment of their own so that
+# learners' JupyterLab stays as environment.txt makes it: classroom/requirements.txt.
+# Every learner's server runs from it, so it is made from a Python every user of the
+# machine can run (Debian's, where there is one).
 CLASSROOM := .venv-classroom
 CLASSROOM_STAMP := $(CLASSROOM)/.installed
+CLASSROOM_PYTHON ?= $(firstword $(wildcard /usr/bin/python3) $(PYTHON))
+PROXY := classroom/node_modules/.bin/configurable-http-proxy
 
-.PHONY: lab test test-fast lint bench html present assignments
+.PHONY: lab test test-fast lint bench html present assignments classroom classroom-load
 
 lab: $(STAMP)
 	$(BIN)/jupyter lab --notebook-dir=notebooks --ip=127.0.0.1 --allow-root
 
-test: $(STAMP) $(CLASSROOM_STAMP)
+test: $(STAMP) $(CLASSROOM_STAMP) $(PROXY)
 	$(BIN)/python -m pytest
 
 # The unit tests only: no notebook executed, no browser started, no book figure rerun.
@@ -38,6 +42,23 @@ bench: $(STAMP)
 assignments: $(CLASSROOM_STAMP)
 	$(CLASSROOM)/bin/python tools/assignments.py assignments
 
+# A class on this machine: JupyterHub on 127.0.0.1:8000 for N learners (local users
+# learner1..N, passwords in classroom/state/passwords.txt); needs root. The kernels are
+# precompiled into the classroom's environment first, so no learner waits on a compile.
+N ?= 8
+PRECOMPILED := $(CLASSROOM)/share/tdlib/precompiled/.done
+classroom: $(CLASSROOM_STAMP) $(PROXY) $(PRECOMPILED)
+	$(CLASSROOM)/bin/python classroom/hub.py start $(N)
+
+# The load test of a class of N (classroom/load_test.py): prints the Step times per learner.
+classroom-load: $(CLASSROOM_STAMP) $(PROXY) $(PRECOMPILED)
+	$(CLASSROOM)/bin/python classroom/load_test.py --learners $(N) $(if $(HEAVY),--heavy) \
+		--report test-artifacts/classroom-load-$(N)$(if $(HEAVY),-heavy).json
+
+$(PRECOMPILED): $(CLASSROOM_STAMP)
+	$(CLASSROOM)/bin/python -m tdlib.precompile
+	touch $@
+
 lint: $(STAMP)
 	$(BIN)/ruff check tdlib tests tools conftest.py
 	$(BIN)/ruff format --check tdlib tests tools conftest.py
@@ -49,7 +70,11 @@ $(STAMP): environment.txt pyproject.toml
 	touch $@
 
 $(CLASSROOM_STAMP): environment.txt pyproject.toml classroom/requirements.txt
-	test -x $(CLASSROOM)/bin/python || $(PYTHON) -m venv $(CLASSROOM)
+	test -x $(CLASSROOM)/bin/python || $(CLASSROOM_PYTHON) -m venv $(CLASSROOM)
 	$(CLASSROOM)/bin/python -m pip install --quiet --upgrade pip
 	$(CLASSROOM)/bin/python -m pip install --quiet -r classroom/requirements.txt
+	touch $@
+
+$(PROXY): classroom/package.json
+	cd classroom && npm ci --no-audit --no-fund --silent
 	touch $@
