@@ -60,8 +60,8 @@ $(PRECOMPILED): $(CLASSROOM_STAMP)
 	touch $@
 
 lint: $(STAMP)
-	$(BIN)/ruff check tdlib tests tools conftest.py
-	$(BIN)/ruff format --check tdlib tests tools conftest.py
+	$(BIN)/ruff check tdlib tests tools classroom conftest.py
+	$(BIN)/ruff format --check tdlib tests tools classroom conftest.py
 
 $(STAMP): environment.txt pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)

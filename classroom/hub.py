@@ -109,7 +109,10 @@ def main(argv: list[str]) -> None:
     secret.write_text("".join(f"{k} {v}\n" for k, v in passwords.items()))
     secret.chmod(0o600)
     hub = start_hub(names, state=state, teacher="teacher")
-    print(f"JupyterHub for {n} learners at http://127.0.0.1:8000/ (passwords: {secret}); Ctrl-C stops it")
+    print(
+        f"JupyterHub for {n} learners at http://127.0.0.1:8000/ (passwords: {secret}); "
+        "Ctrl-C stops it"
+    )
     try:
         hub.wait()
     except KeyboardInterrupt:

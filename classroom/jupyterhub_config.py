@@ -31,7 +31,9 @@ c.JupyterHub.port = int(os.environ.get("CLASSROOM_PORT", "8000"))
 c.JupyterHub.hub_ip = "127.0.0.1"
 c.JupyterHub.hub_port = int(os.environ.get("CLASSROOM_HUB_PORT", "8081"))
 c.ConfigurableHTTPProxy.command = [str(HERE / "node_modules" / ".bin" / "configurable-http-proxy")]
-c.ConfigurableHTTPProxy.api_url = f"http://127.0.0.1:{int(os.environ.get('CLASSROOM_PROXY_PORT', '8001'))}"
+c.ConfigurableHTTPProxy.api_url = (
+    f"http://127.0.0.1:{int(os.environ.get('CLASSROOM_PROXY_PORT', '8001'))}"
+)
 c.JupyterHub.db_url = f"sqlite:///{STATE / 'jupyterhub.sqlite'}"
 c.JupyterHub.cookie_secret_file = str(STATE / "jupyterhub_cookie_secret")
 c.JupyterHub.pid_file = str(STATE / "jupyterhub.pid")
@@ -46,7 +48,9 @@ if os.environ.get("CLASSROOM_AUTH") == "dummy":
 
 # A service token with the rights a teacher's scripts need (the load test uses it).
 if os.environ.get("CLASSROOM_API_TOKEN"):
-    c.JupyterHub.services = [{"name": "teacher-tools", "api_token": os.environ["CLASSROOM_API_TOKEN"]}]
+    c.JupyterHub.services = [
+        {"name": "teacher-tools", "api_token": os.environ["CLASSROOM_API_TOKEN"]}
+    ]
     c.JupyterHub.load_roles = [
         {
             "name": "teacher-tools",
@@ -65,10 +69,14 @@ if os.environ.get("TDLIB_PRECOMPILED"):
     c.Spawner.environment["TDLIB_PRECOMPILED"] = os.environ["TDLIB_PRECOMPILED"]
 
 
+COURSE = Path(os.environ.get("CLASSROOM_COURSE", HERE.parent / "notebooks"))
+
+
 def deliver_course(spawner):
-    """Copy the course into the learner's home before their server starts."""
+    """Copy the course (CLASSROOM_COURSE, default the repository's notebooks/) into the
+    learner's home before their server starts."""
     user = pwd.getpwnam(spawner.user.name)
-    deliver(Path(user.pw_dir), owner=(user.pw_uid, user.pw_gid))
+    deliver(Path(user.pw_dir), COURSE, owner=(user.pw_uid, user.pw_gid))
 
 
 c.Spawner.pre_spawn_hook = deliver_course

@@ -115,8 +115,14 @@ class Kernel:
         """Run ``code``; (ok, error name) once the kernel is idle again."""
         msg_id = self.send(
             "execute_request",
-            {"code": code, "silent": False, "store_history": True, "user_expressions": {},
-             "allow_stdin": False, "stop_on_error": False},
+            {
+                "code": code,
+                "silent": False,
+                "store_history": True,
+                "user_expressions": {},
+                "allow_stdin": False,
+                "stop_on_error": False,
+            },
         )
         ok, error, idle, replied = True, "", False, False
         while not (idle and replied):
@@ -134,7 +140,9 @@ class Kernel:
     def find(self, model: str, **state) -> str:
         """The comm id of the first widget of ``model`` whose state has ``state``."""
         for comm_id, shown in self.widgets.items():
-            if shown.get("_model_name") == model and all(shown.get(k) == v for k, v in state.items()):
+            if shown.get("_model_name") == model and all(
+                shown.get(k) == v for k, v in state.items()
+            ):
                 return comm_id
         raise LookupError(f"no {model} with {state} among {len(self.widgets)} widgets")
 
@@ -144,7 +152,8 @@ class Kernel:
         end of the episode)."""
         started = time.perf_counter()
         msg_id = self.send(
-            "comm_msg", {"comm_id": button, "data": {"method": "custom", "content": {"event": "click"}}}
+            "comm_msg",
+            {"comm_id": button, "data": {"method": "custom", "content": {"event": "click"}}},
         )
         arrived, idle = None, False
         while not idle:
@@ -195,9 +204,15 @@ class Learner:
     async def start_server(self) -> float:
         started = time.perf_counter()
         await self.hub_api("POST", f"/users/{self.name}/server")
-        while not (await self.hub_api("GET", f"/users/{self.name}"))["servers"].get("", {}).get("ready"):
+        while (
+            not (await self.hub_api("GET", f"/users/{self.name}"))["servers"]
+            .get("", {})
+            .get("ready")
+        ):
             await asyncio.sleep(0.5)
-        self.token = (await self.hub_api("POST", f"/users/{self.name}/tokens", {"note": "load test"}))["token"]
+        self.token = (
+            await self.hub_api("POST", f"/users/{self.name}/tokens", {"note": "load test"})
+        )["token"]
         return time.perf_counter() - started
 
     async def open(self, notebook: str) -> tuple[Kernel, list[str]]:
@@ -279,9 +294,8 @@ def cpu_seconds(pid: int) -> float:
 
 async def class_of(names: list[str], base: str, token: str, heavy: bool) -> list[dict]:
     learners = [Learner(name, base, token) for name in names]
-    return list(
-        await asyncio.gather(*(l.lesson(heavy and i == 0) for i, l in enumerate(learners)))
-    )
+    lessons = (learner.lesson(heavy and i == 0) for i, learner in enumerate(learners))
+    return list(await asyncio.gather(*lessons))
 
 
 def summary(results: list[dict], seconds: float, hub_cpu: float, heavy: bool) -> dict:
@@ -292,9 +306,7 @@ def summary(results: list[dict], seconds: float, hub_cpu: float, heavy: bool) ->
         "heavy_neighbour": heavy,
         "step_median_ms": 1000 * percentile(steps, 0.5),
         "step_p95_ms": 1000 * percentile(steps, 0.95),
-        "notebook_s": {
-            nb: max(r[f"{nb}_s"] for r in results) for nb in NOTEBOOKS
-        },
+        "notebook_s": {nb: max(r[f"{nb}_s"] for r in results) for nb in NOTEBOOKS},
         "experiment_s": max(r["experiment_s"] for r in results),
         "server_start_s": max(r["server_start_s"] for r in results),
         "failed_cells": [f for r in results for f in r["failed_cells"]],
@@ -317,18 +329,29 @@ def main(argv: list[str] | None = None) -> dict:
     token = secrets.token_hex(16)
     create_users(names)
     hub = start_hub(
-        names, state=args.state, port=args.port, auth="dummy", password=secrets.token_hex(8),
-        api_token=token, log=args.state / "hub.log",
+        names,
+        state=args.state,
+        port=args.port,
+        auth="dummy",
+        password=secrets.token_hex(8),
+        api_token=token,
+        log=args.state / "hub.log",
     )
     try:
-        proxy = int(subprocess.run(["pgrep", "-f", f"configurable-http-proxy.*{args.port}"],
-                                   capture_output=True, text=True).stdout.split()[0])
+        proxy = int(
+            subprocess.run(
+                ["pgrep", "-f", f"configurable-http-proxy.*{args.port}"],
+                capture_output=True,
+                text=True,
+            ).stdout.split()[0]
+        )
         cpu_before = cpu_seconds(hub.pid) + cpu_seconds(proxy)
         started = time.perf_counter()
         results = asyncio.run(class_of(names, f"http://127.0.0.1:{args.port}", token, args.heavy))
         seconds = time.perf_counter() - started
-        report = summary(results, seconds, cpu_seconds(hub.pid) + cpu_seconds(proxy) - cpu_before,
-                         args.heavy)
+        report = summary(
+            results, seconds, cpu_seconds(hub.pid) + cpu_seconds(proxy) - cpu_before, args.heavy
+        )
     finally:
         hub.terminate()
         hub.wait(timeout=60)
