@@ -11,7 +11,9 @@ Jupyter server's contents and sessions APIs, runs each top to bottom in its own 
 over the kernel's websocket, clicks 01's Step button twenty times with the widget comm
 messages JupyterLab sends and times each click until the new picture arrives, and runs a
 100-run experiment. ``--heavy`` also has learner 1 start a long all-cores experiment
-first, to measure what it does to the others (fair sharing).
+first (SARSA(lambda), 100 runs of 2 000 000 episodes), to measure what it does to the
+others' Steps (fair sharing); ``heavy_neighbour`` says whether it was still running when
+learner 1 finished the lesson.
 
 Prints, and writes as JSON to ``--report``: the median and 95th percentile of the Step
 times, the time to run each notebook, the failed cells (which must be 0), the memory of
@@ -48,7 +50,7 @@ EXPERIMENT = (
 )
 HEAVY = (
     "from tdlib.experiments import run\nfrom tdlib.worlds import cleaning_robot\n"
-    "run('sarsa_lambda', cleaning_robot(), episodes=200_000, runs=100, seed=1, alpha=0.01, "
+    "run('sarsa_lambda', cleaning_robot(), episodes=2_000_000, runs=100, seed=1, alpha=0.01, "
     "gamma=0.99, epsilon=0.1, lam=0.9, progress=False).steps"
 )
 
@@ -272,7 +274,9 @@ class Learner:
         found["failed_cells"] = failed
         found["memory_mib"] = memory_mib(self.name)
         if heavy:
-            found.pop("heavy").cancel()
+            running = found.pop("heavy")
+            found["heavy_still_running"] = not running.done()  # it lasted the whole lesson
+            running.cancel()
         return found
 
 
@@ -303,7 +307,7 @@ def summary(results: list[dict], seconds: float, hub_cpu: float, heavy: bool) ->
     steps = [t for r in others for t in r["step_s"]]
     return {
         "learners": len(results),
-        "heavy_neighbour": heavy,
+        "heavy_neighbour": heavy and results[0].get("heavy_still_running", False),
         "step_median_ms": 1000 * percentile(steps, 0.5),
         "step_p95_ms": 1000 * percentile(steps, 0.95),
         "notebook_s": {nb: max(r[f"{nb}_s"] for r in results) for nb in NOTEBOOKS},
