@@ -21,11 +21,13 @@ lab: $(STAMP)
 test: $(STAMP) $(CLASSROOM_STAMP) $(PROXY)
 	$(BIN)/python -m pytest
 
-# The unit tests only: no notebook executed, no browser started, no book figure rerun.
+# The unit tests only: no notebook executed, no browser started, no book figure rerun,
+# nothing graded by nbgrader, no hub started.
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest tests --ignore=tests/browser --ignore=tests/test_figures.py \
 		--ignore=tests/test_site.py --ignore=tests/test_notebook_widgets.py \
-		--ignore=tests/test_assignments.py --ignore=tests/test_precompile.py
+		--ignore=tests/test_assignments.py --ignore=tests/test_precompile.py \
+		--ignore=tests/test_classroom.py
 
 html: $(STAMP)
 	$(BIN)/python -m tdlib.site site $(if $(filter no,$(SOLUTIONS)),--no-solutions)
