@@ -176,16 +176,7 @@ def notebook_page(lab, browser):
         dismiss_news(page)
         if not run:
             return page.locator(ACTIVE), errors
-        cells = page.locator(f"{ACTIVE} .jp-Cell")
-        if through is not None:  # select the next cell: the menu runs everything above it
-            cells.nth(through + 1).locator(".jp-InputPrompt").first.click()
-        page.click("li.lm-MenuBar-item:has-text('Run')")
-        item = "Run All Cells" if through is None else "Run All Above Selected Cell"
-        page.click(f"li.lm-Menu-item:has-text('{item}')")
-        last = cells.count() - 1 if through is None else through
-        page.wait_for_function(CELLS_RUN, arg=last, timeout=240_000)
-        wait_idle(page)
-        return page.locator(ACTIVE), errors
+        return run_cells(page, through), errors
 
     try:
         yield open_and_run
@@ -215,6 +206,35 @@ KERNEL_IDLE = """() => {
     const bar = document.querySelector('#jp-main-statusbar');
     return bar && bar.innerText.includes('Idle');
 }"""
+
+
+@pytest.fixture(scope="session")
+def lab_tools():
+    """The helpers that drive JupyterLab, for tests that open it elsewhere (on a hub)."""
+    import types
+
+    return types.SimpleNamespace(
+        ACTIVE=ACTIVE,
+        dismiss_news=dismiss_news,
+        free_port=free_port,
+        run_cells=run_cells,
+        wait_idle=wait_idle,
+    )
+
+
+def run_cells(page, through: int | None = None):
+    """Run the notebook in front from JupyterLab's Run menu, all of it or cells 0 to
+    ``through``, and wait until they ran; its panel."""
+    cells = page.locator(f"{ACTIVE} .jp-Cell")
+    if through is not None:  # select the next cell: the menu runs everything above it
+        cells.nth(through + 1).locator(".jp-InputPrompt").first.click()
+    page.click("li.lm-MenuBar-item:has-text('Run')")
+    item = "Run All Cells" if through is None else "Run All Above Selected Cell"
+    page.click(f"li.lm-Menu-item:has-text('{item}')")
+    last = cells.count() - 1 if through is None else through
+    page.wait_for_function(CELLS_RUN, arg=last, timeout=240_000)
+    wait_idle(page)
+    return page.locator(ACTIVE)
 
 
 def dismiss_news(page) -> None:
