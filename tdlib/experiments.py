@@ -48,7 +48,6 @@ from tdlib.dp import policy_probabilities
 from tdlib.rules import LOG_FIELDS, Log
 from tdlib.validation import (
     GIB,
-    check_fits_in_memory,
     check_in_range,
     check_positive_int,
     memory_available,
@@ -535,8 +534,9 @@ def check_result_memory(
     entry: Algorithm, hyper: Hyper, runs: int, episodes: int, n_records: int, table: int
 ) -> None:
     """Refuse, before any work, a run whose arrays need more memory than the process can
-    have (``tdlib.validation.memory_available``); the message gives the size and how to
-    record less.
+    have (``tdlib.validation.memory_available``), which would get the kernel killed when
+    the memory fills, and the learner's unsaved work with it; the message gives the size
+    and how to record less.
 
     Counted: the values, the history (``runs x n_records x table`` float64), the returns
     and lengths (4 bytes each per episode and run), Double Q-learning's second tables and
@@ -563,11 +563,10 @@ def check_result_memory(
             else "run fewer runs or episodes"
         )
     )
-    check_fits_in_memory(
+    raise ValueError(
         f"run({entry.name!r}, episodes={episodes:,}, runs={runs}, "
-        f"record_every={hyper.record_every})",
-        history + others,
-        advice,
+        f"record_every={hyper.record_every}) needs {(history + others) / GIB:.1f} GiB, more "
+        f"than this process can have ({max(room, 0) / GIB:.1f} GiB): {advice}"
     )
 
 

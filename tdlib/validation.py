@@ -129,15 +129,3 @@ def _cgroup_room() -> list[int]:
     except (OSError, StopIteration, ValueError):
         return []
     return [] if limit == "max" else [int(limit) - current]
-
-
-def check_fits_in_memory(what: str, needed: int, advice: str) -> None:
-    """``ValueError`` before any work when ``needed`` bytes are more than the process can
-    have (``memory_available``): allocating them would get the kernel killed when the
-    memory fills, and the learner's unsaved work with it."""
-    room = memory_available()
-    if room is not None and needed > room:
-        raise ValueError(
-            f"{what} needs {needed / GIB:.1f} GiB, more than this process can have "
-            f"({max(room, 0) / GIB:.1f} GiB): {advice}"
-        )
