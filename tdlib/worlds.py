@@ -182,7 +182,9 @@ class TabularWorld(gymnasium.Env):
                 ``gymnasium.Env.reset`` does.
             options: ``{"exploring_starts": True}`` draws the start uniformly among the
                 non-terminal states; ``{"start": ...}`` starts there (a grid takes a
-                cell ``(x, y)``, other worlds a state). Default: the start state.
+                cell ``(x, y)``, other worlds a state). Default: the start state, or one
+                drawn uniformly from ``start_candidates(False)`` where a world has
+                several (Taxi from Gymnasium).
 
         Returns:
             ``(state, info)``; a grid's ``info`` is ``{"cell": (x, y)}``.
@@ -194,14 +196,13 @@ class TabularWorld(gymnasium.Env):
             raise ValueError(
                 f"options may hold 'exploring_starts' and 'start', got {sorted(unknown)!r}"
             )
-        if options.get("exploring_starts"):
-            state = int(exploring_start(self.nonterminal_states, self.np_random))
-        elif options.get("start") is not None:
+        if options.get("start") is not None and not options.get("exploring_starts"):
             state = self._start_option(options["start"])
             if self.terminal[state]:
                 raise ValueError(f"start {options['start']!r} is a terminal state")
-        else:
-            state = self.start_state
+        else:  # as the engine starts its episodes: no draw when there is one start
+            explore = bool(options.get("exploring_starts"))
+            state = int(exploring_start(self.start_candidates(explore), self.np_random))
         self._state, self._elapsed = state, 0
         return state, self._info(state)
 
@@ -919,14 +920,6 @@ class GymnasiumWorld(TabularWorld):
     def start_candidates(self, exploring_starts: bool) -> np.ndarray:
         """All non-terminal states with exploring starts, else the environment's starts."""
         return self.nonterminal_states if exploring_starts else self.starts
-
-    def reset(self, seed: int | None = None, options: dict[str, Any] | None = None):
-        """As ``TabularWorld.reset``; without options the first state is drawn uniformly
-        from ``starts``, as the environment draws it."""
-        state, info = super().reset(seed=seed, options=options)
-        if not options:
-            state = self._state = int(exploring_start(self.starts, self.np_random))
-        return state, info
 
     def __repr__(self) -> str:
         return f"from_gymnasium({self.name!r}: {self.n_states} states, {self.n_actions} actions)"
