@@ -179,29 +179,26 @@ class Learner:
         self.http = AsyncHTTPClient()
         self.token = ""
 
-    async def hub_api(self, method: str, path: str, body: dict | None = None) -> dict:
+    async def _fetch(self, url: str, token: str, method: str, body: dict | None) -> dict:
         response = await self.http.fetch(
             HTTPRequest(
-                f"{self.base}/hub/api{path}",
+                url,
                 method=method,
-                headers={"Authorization": f"token {self.admin}"},
-                body=None if body is None and method == "GET" else json.dumps(body or {}),
-                request_timeout=300,
-            )
-        )
-        return json.loads(response.body) if response.body else {}
-
-    async def server_api(self, method: str, path: str, body: dict | None = None) -> dict:
-        response = await self.http.fetch(
-            HTTPRequest(
-                f"{self.base}/user/{self.name}/api{path}",
-                method=method,
-                headers={"Authorization": f"token {self.token}"},
+                headers={"Authorization": f"token {token}"},
                 body=None if method == "GET" else json.dumps(body or {}),
                 request_timeout=300,
             )
         )
         return json.loads(response.body) if response.body else {}
+
+    async def hub_api(self, method: str, path: str, body: dict | None = None) -> dict:
+        """The hub's REST API, as the teacher's service."""
+        return await self._fetch(f"{self.base}/hub/api{path}", self.admin, method, body)
+
+    async def server_api(self, method: str, path: str, body: dict | None = None) -> dict:
+        """The learner's own Jupyter server's API, with their token."""
+        url = f"{self.base}/user/{self.name}/api{path}"
+        return await self._fetch(url, self.token, method, body)
 
     async def start_server(self) -> float:
         started = time.perf_counter()
