@@ -96,65 +96,54 @@ def measure_algorithm(
     return compiled, plain
 
 
+# A fresh process's first run of each algorithm named on its command line, one episode
+# each; it prints the seconds, imports left out.
+FIRST_RUNS = (
+    "import sys, time; from tdlib.bench import settings; from tdlib.experiments import run; "
+    "from tdlib.worlds import cleaning_robot; env = cleaning_robot(); "
+    "t = time.perf_counter(); "
+    "[run(a, env, episodes=1, **settings(a, env)) for a in sys.argv[1:]]; "
+    "print(time.perf_counter() - t)"
+)
+
+
+def first_runs_in_a_new_process(algorithms: tuple[str, ...], env: dict[str, str]) -> float:
+    """Seconds a fresh process with environment ``env`` takes for ``FIRST_RUNS``."""
+    out = subprocess.run(
+        [sys.executable, "-c", FIRST_RUNS, *algorithms],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return float(out.stdout.split()[-1])
+
+
 def cold_compile_seconds() -> float:
     """Seconds for a fresh process, with an empty numba cache, to run its first TD(0)
     and its first SARSA experiment (one episode each), minus the imports."""
-    script = (
-        "import time; from tdlib.bench import settings; from tdlib.experiments import run; "
-        "from tdlib.worlds import cleaning_robot; env = cleaning_robot(); "
-        "t = time.perf_counter(); "
-        "[run(a, env, episodes=1, **settings(a, env)) for a in ('td0', 'sarsa')]; "
-        "print(time.perf_counter() - t)"
-    )
     with tempfile.TemporaryDirectory() as cache:
-        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
-        out = subprocess.run(
-            [sys.executable, "-c", script], env=env, capture_output=True, text=True, check=True
+        return first_runs_in_a_new_process(
+            ("td0", "sarsa"), {**os.environ, "NUMBA_CACHE_DIR": cache}
         )
-    return float(out.stdout.split()[-1])
 
 
 def first_runs_seconds(algorithms: tuple[str, ...]) -> tuple[float, float]:
     """Seconds a new learner (a fresh process with an empty cache) takes for the first
     run of each of ``algorithms`` (one episode each): (without ``tdlib.precompile``,
     with it)."""
-    script = (
-        "import sys, time; from tdlib.bench import settings; from tdlib.experiments import run; "
-        "from tdlib.worlds import cleaning_robot; env = cleaning_robot(); "
-        "t = time.perf_counter(); "
-        "[run(a, env, episodes=1, **settings(a, env)) for a in sys.argv[1:]]; "
-        "print(time.perf_counter() - t)"
-    )
     seconds = []
     with tempfile.TemporaryDirectory() as scratch:
         shared = Path(scratch) / "precompiled"
-        subprocess.run(
-            [
-                sys.executable,
-                "-m",
-                "tdlib.precompile",
-                "--folder",
-                str(shared),
-                "--algorithms",
-                *algorithms,
-            ],
-            check=True,
-            capture_output=True,
-        )
+        command = [sys.executable, "-m", "tdlib.precompile", "--folder", str(shared)]
+        subprocess.run([*command, "--algorithms", *algorithms], check=True, capture_output=True)
         for learner, precompiled in (("without", Path(scratch) / "none"), ("with", shared)):
             env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
             env |= {
                 "XDG_CACHE_HOME": str(Path(scratch) / learner),
                 "TDLIB_PRECOMPILED": str(precompiled),
             }
-            out = subprocess.run(
-                [sys.executable, "-c", script, *algorithms],
-                env=env,
-                capture_output=True,
-                text=True,
-                check=True,
-            )
-            seconds.append(float(out.stdout.split()[-1]))
+            seconds.append(first_runs_in_a_new_process(algorithms, env))
     return seconds[0], seconds[1]
 
 
