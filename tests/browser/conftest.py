@@ -16,6 +16,7 @@ import socket
 import subprocess
 import sys
 import time
+import urllib.error
 import urllib.request
 from pathlib import Path
 
@@ -182,16 +183,29 @@ def notebook_page(lab, browser):
         yield open_and_run
     finally:
         context.close()
-        request = urllib.request.Request(f"{base}/api/kernels?token={token}")
-        with urllib.request.urlopen(request, timeout=10) as response:
-            kernels = json.load(response)
-        for kernel in kernels:
+        for kernel in running_kernels(base, token):
             urllib.request.urlopen(
                 urllib.request.Request(
                     f"{base}/api/kernels/{kernel['id']}?token={token}", method="DELETE"
                 ),
                 timeout=10,
             )
+
+
+def running_kernels(base: str, token: str) -> list[dict]:
+    """The server's kernels. A kernel the page started just before it closed may still be
+    starting, and jupyter_server answers the list with a 500 until it has (its
+    ``last_activity`` is not set yet): ask again for up to 10 s."""
+    request = urllib.request.Request(f"{base}/api/kernels?token={token}")
+    for attempt in range(20):
+        try:
+            with urllib.request.urlopen(request, timeout=10) as response:
+                return json.load(response)
+        except urllib.error.HTTPError as error:
+            if error.code != 500 or attempt == 19:
+                raise
+            time.sleep(0.5)
+    raise AssertionError("unreachable: the last attempt returns or raises")
 
 
 # The notebook in front (JupyterLab hides the other tabs with lm-mod-hidden).
