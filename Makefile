@@ -12,13 +12,16 @@ CLASSROOM := .venv-classroom
 CLASSROOM_STAMP := $(CLASSROOM)/.installed
 CLASSROOM_PYTHON ?= $(firstword $(wildcard /usr/bin/python3) $(PYTHON))
 PROXY := classroom/node_modules/.bin/configurable-http-proxy
+# What the static edition's pages load offline (MathJax, the widgets' HTML manager) and the
+# browser tests' accessibility checker (axe-core): npm packages, pinned by the lock file.
+SITE_ASSETS := tools/site-assets/node_modules/.installed
 
 .PHONY: lab test test-fast lint bench html present assignments classroom classroom-load
 
 lab: $(STAMP)
 	$(BIN)/jupyter lab --notebook-dir=notebooks --ip=127.0.0.1 --allow-root
 
-test: $(STAMP) $(CLASSROOM_STAMP) $(PROXY)
+test: $(STAMP) $(CLASSROOM_STAMP) $(PROXY) $(SITE_ASSETS)
 	$(BIN)/python -m pytest
 
 # The unit tests only: no notebook executed, no browser started, no book figure rerun,
@@ -29,7 +32,7 @@ test-fast: $(STAMP)
 		--ignore=tests/test_assignments.py --ignore=tests/test_precompile.py \
 		--ignore=tests/test_classroom.py
 
-html: $(STAMP)
+html: $(STAMP) $(SITE_ASSETS)
 	$(BIN)/python -m tdlib.site site $(if $(filter no,$(SOLUTIONS)),--no-solutions)
 
 present: $(STAMP)
@@ -79,4 +82,8 @@ $(CLASSROOM_STAMP): environment.txt pyproject.toml classroom/requirements.txt
 
 $(PROXY): classroom/package.json
 	cd classroom && npm ci --no-audit --no-fund --silent
+	touch $@
+
+$(SITE_ASSETS): tools/site-assets/package.json tools/site-assets/package-lock.json
+	cd tools/site-assets && npm ci --no-audit --no-fund --silent
 	touch $@

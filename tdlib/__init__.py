@@ -7,9 +7,11 @@ Rooms, each importing only from those before it in this list (and ``validation``
 the TD model of classical conditioning, on ``rules``), ``exercises`` (checks of
 learners' own rules and answers, on ``rules`` and the loops), ``plotting`` (matplotlib)
 and ``widgets`` (ipywidgets). ``bench`` and ``site`` are the ``make bench`` and
-``make html`` tools.
+``make html`` tools; ``alt_text`` gives a kernel's figures their text alternatives.
 """
 
+from tdlib.alt_text import describe_shown_figures
 from tdlib.worlds import register_gymnasium
 
 register_gymnasium()
+describe_shown_figures()

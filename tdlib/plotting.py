@@ -3,12 +3,15 @@
 Cells are drawn at the post's coordinates: cell ``(x, y)`` is centred on the point
 ``(x, y)``, so the axes read like the post's figures. ``GridView`` keeps its artists and
 redraws by updating them, which is what makes the step-through widgets fast; the
-``plot_*`` functions are one-shot wrappers for notebook cells.
+``plot_*`` functions are one-shot wrappers for notebook cells. ``describe_figure`` writes
+any figure as text (the numbers it shows), for a screen reader: the static edition's alt
+text and the step-through pictures' tooltip.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+import weakref
+from collections.abc import Callable, Iterable
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -26,6 +29,87 @@ HIGHLIGHT_COLOUR = "red"
 PATH_OFFSET = 0.25  # the path runs below the printed values, not through them
 # Red for bad, white for zero, green for good.
 VALUE_CMAP = LinearSegmentedColormap.from_list("utility", ["#d7301f", "white", "#1a9850"])
+# The Axes that show a world's cells, each with a function writing those cells as text.
+_CELL_TEXTS: weakref.WeakKeyDictionary[Axes, Callable[[], str]] = weakref.WeakKeyDictionary()
+
+
+def cell_name(env, s: int) -> str:
+    """State ``s`` as the post names its cell: ``(x,y)``."""
+    x, y = env.to_cell(s)
+    return f"({x},{y})"
+
+
+def cells_as_text(env, say: Callable[[int], str]) -> str:
+    """Every cell of a grid world as text, row by row from the top, ``say(s)`` for state
+    ``s``: ``"y=3: (1,3) 0.812, (2,3) 0.868, ...; y=2: ..."``."""
+    rows = {}
+    for s in range(env.n_states):
+        x, y = env.to_cell(s)
+        rows.setdefault(y, []).append((x, f"{cell_name(env, s)} {say(s)}"))
+    return "; ".join(
+        f"y={y}: " + ", ".join(text for _, text in sorted(rows[y]))
+        for y in sorted(rows, reverse=True)
+    )
+
+
+def _number(x: float) -> str:
+    return f"{x:.3g}"
+
+
+def describe_axes(ax: Axes) -> str:
+    """One Axes as text: its title, and the cells of a world (the values, arrows or
+    actions they show), or else its axes' labels, each line's start, end and extremes and
+    the bars' heights, and any text written on it."""
+    title = " ".join(t for t in (ax.get_title("left"), ax.get_title(), ax.get_title("right")) if t)
+    parts = [title.rstrip(".") + "." if title else ""]
+    if ax in _CELL_TEXTS:
+        parts.append(_CELL_TEXTS[ax]() + ".")
+        return " ".join(p for p in parts if p)
+    xlabel, ylabel = ax.get_xlabel(), ax.get_ylabel()
+    if xlabel or ylabel:
+        parts.append(f"x: {xlabel or 'unlabelled'}; y: {ylabel or 'unlabelled'}.")
+    if ax.get_xscale() == "log" or ax.get_yscale() == "log":
+        parts.append(f"({ax.get_xscale()} x, {ax.get_yscale()} y)")
+    for i, line in enumerate(ax.get_lines()):
+        x, y = (np.asarray(v, dtype=float).ravel() for v in line.get_data())
+        if y.size == 0 or not np.isfinite(y).any():
+            continue
+        name = line.get_label() if not line.get_label().startswith("_") else f"line {i + 1}"
+        if y.size == 2 and (x[0] == x[1] or y[0] == y[1]):  # axvline, axhline
+            where = f"x = {_number(x[0])}" if x[0] == x[1] else f"y = {_number(y[0])}"
+            parts.append(f"{name}: a rule at {where}.")
+            continue
+        low, high = np.nanargmin(y), np.nanargmax(y)
+        parts.append(
+            f"{name}: {y.size} points, {_number(y[0])} at x = {_number(x[0])} to "
+            f"{_number(y[-1])} at x = {_number(x[-1])}, lowest {_number(y[low])} at "
+            f"x = {_number(x[low])}, highest {_number(y[high])} at x = {_number(x[high])}."
+        )
+    for bars in ax.containers:
+        patches = [p for p in getattr(bars, "patches", ()) if p.get_height() != 0]
+        if not patches:
+            continue
+        label = bars.get_label() if not bars.get_label().startswith("_") else "bars"
+        heights = ", ".join(
+            f"{_number(p.get_x() + p.get_width() / 2)}: {_number(p.get_height())}"
+            for p in patches[:40]
+        )
+        more = f" and {len(patches) - 40} more" if len(patches) > 40 else ""
+        parts.append(f"{label} (centre: height): {heights}{more}.")
+    texts = [t.get_text() for t in ax.texts if t.get_text().strip()]
+    if texts:
+        parts.append("Written on it: " + "; ".join(texts) + ".")
+    return " ".join(p for p in parts if p)
+
+
+def describe_figure(figure: Figure) -> str:
+    """A figure as text, Axes by Axes (``describe_axes``), for a screen reader: what the
+    static edition gives as an image's alt text (``tdlib.alt_text``) and a step-through's
+    picture as its tooltip. Colour bars are left out; the values they scale are written."""
+    suptitle = figure.get_suptitle()
+    parts = [suptitle.rstrip(".") + "." if suptitle else ""]
+    parts += [describe_axes(ax) for ax in figure.axes if ax.get_label() != "<colorbar>"]
+    return " ".join(p for p in parts if p)
 
 
 class GridView:
@@ -90,6 +174,31 @@ class GridView:
         (self.path,) = ax.plot([], [], "-o", color="navy", lw=2, ms=4, alpha=0.6, zorder=4)
         ax.set_xlim(0.5, cols + 0.5)
         ax.set_ylim(0.5, rows + 0.5)
+        _CELL_TEXTS[ax] = self.describe
+
+    def describe(self) -> str:
+        """The cells as shown, as text (``cells_as_text``): each value, the terminals'
+        rewards, the obstacle, the framed state, the greyed-out states and the path."""
+        env = self.env
+
+        def say(s: int) -> str:
+            if env.blocked[s]:
+                return "obstacle" if env.obstacle[s] else "cliff"
+            terminal = f"terminal {env.cell_reward[s]:+g} " if env.terminal[s] else ""
+            shaded = " (greyed out)" if self.shades[s].get_visible() else ""
+            return f"{terminal}{self.texts[s].get_text()}{shaded}"
+
+        text = cells_as_text(env, say)
+        if self.frame.get_visible():
+            x, y = self.frame.get_xy()
+            text += f"; framed: ({round(x + 0.5)},{round(y + 0.5)})"
+        xs, ys = self.path.get_data()
+        if len(xs):
+            cells = ", ".join(
+                f"({round(x)},{round(y + PATH_OFFSET)})" for x, y in zip(xs, ys, strict=True)
+            )
+            text += f"; path: {cells}"
+        return text
 
     def update(
         self,
@@ -232,6 +341,15 @@ def plot_policy(
                 arrowprops={"arrowstyle": "-|>", "lw": 2, "color": "black"},
             )
     ax.set_title(title if title is not None else f"policy in the {env.name} world")
+
+    def say(s: int) -> str:
+        if env.blocked[s]:
+            return "obstacle" if env.obstacle[s] else "cliff"
+        if env.terminal[s]:
+            return f"terminal {env.cell_reward[s]:+g}"
+        return env.action_names[int(policy[s])].lower()
+
+    _CELL_TEXTS[ax] = lambda: cells_as_text(env, say)
     return ax
 
 
@@ -253,19 +371,20 @@ def plot_mean_band(
     ax.fill_between(x, low, high, color=line.get_color(), alpha=0.25, linewidth=0)
 
 
-# Corners (as offsets from the cell centre) of the triangle each action owns in a Q cell.
-_TRIANGLES = (
-    ((0, 0), (-0.5, 0.5), (0.5, 0.5)),  # UP: top
-    ((0, 0), (0.5, 0.5), (0.5, -0.5)),  # RIGHT
-    ((0, 0), (0.5, -0.5), (-0.5, -0.5)),  # DOWN
-    ((0, 0), (-0.5, -0.5), (-0.5, 0.5)),  # LEFT
-)
+# Corners (as offsets from the cell centre) of the triangle an action owns in a Q cell, by
+# the action's move (dx, dy): the triangle on the side it moves to.
+_TRIANGLES = {
+    (0, 1): ((0, 0), (-0.5, 0.5), (0.5, 0.5)),  # up: top
+    (1, 0): ((0, 0), (0.5, 0.5), (0.5, -0.5)),  # right
+    (0, -1): ((0, 0), (0.5, -0.5), (-0.5, -0.5)),  # down
+    (-1, 0): ((0, 0), (-0.5, -0.5), (-0.5, 0.5)),  # left
+}
 
 
 class QView:
-    """Action values of a world on one Axes: each cell split into four triangles (UP at
-    the top, then clockwise), coloured and labelled by ``Q(s, a)``, with an arrow for the
-    greedy action; redrawn in place by ``update``.
+    """Action values of a world on one Axes: each cell split into four triangles, each on
+    the side its action moves to (``env.action_xy``), coloured and labelled by ``Q(s, a)``,
+    with an arrow for the greedy action; redrawn in place by ``update``.
 
     Args:
         env: a world.
@@ -290,12 +409,15 @@ class QView:
         self.env, self.ax, self.decimals, self.limit = env, ax, decimals, limit
         self.states = np.flatnonzero(env.nonterminal)
         centres = np.array([env.to_cell(s) for s in self.states], dtype=float).reshape(-1, 2)
-        polygons = [centre + np.array(tri) for centre in centres for tri in _TRIANGLES]
+        self.moves = np.array(env.action_xy, dtype=float)  # (n_actions, 2)
+        triangles = [np.array(_TRIANGLES[tuple(move)]) for move in env.action_xy]
+        polygons = [centre + tri for centre in centres for tri in triangles]
+        self.triangle_of = triangles
         self.triangles = PolyCollection(
             polygons, cmap=VALUE_CMAP, norm=TwoSlopeNorm(0.0, -1.0, 1.0), edgecolors="lightgrey"
         )
         ax.add_collection(self.triangles)
-        offsets = np.array([(0, 0.32), (0.3, 0), (0, -0.32), (-0.3, 0)])
+        offsets = self.moves * (0.3, 0.32)
         self.texts = [
             ax.text(*(centre + offset), "", ha="center", va="center", fontsize=7)
             for centre in centres
@@ -329,7 +451,7 @@ class QView:
             )
         )
         self.taken = ax.add_patch(
-            Polygon(_TRIANGLES[0], fill=False, lw=2.5, color="navy", visible=False, zorder=6)
+            Polygon(triangles[0], fill=False, lw=2.5, color="navy", visible=False, zorder=6)
         )
         ax.set_xlim(0.5, env.n_cols + 0.5)
         ax.set_ylim(0.5, env.n_rows + 0.5)
@@ -338,6 +460,35 @@ class QView:
         ax.set_yticks(range(1, env.n_rows + 1))
         ax.set_xlabel("x")
         ax.set_ylabel("y")
+        _CELL_TEXTS[ax] = self.describe
+
+    def describe(self) -> str:
+        """The cells as shown, as text (``cells_as_text``): each action's printed value,
+        the greedy arrow's action, the terminals, and the framed state and action."""
+        env, names = self.env, [name.lower() for name in self.env.action_names]
+        row = {s: i for i, s in enumerate(self.states)}
+        arrows = np.column_stack([self.arrows.U, self.arrows.V])
+
+        def say(s: int) -> str:
+            if env.blocked[s]:
+                return "obstacle" if env.obstacle[s] else "cliff"
+            if s not in row:
+                return f"terminal {env.cell_reward[s]:+g}"
+            i = row[s]
+            values = ", ".join(
+                f"{name} {self.texts[len(names) * i + a].get_text()}"
+                for a, name in enumerate(names)
+            )
+            greedy = "no single greedy action"
+            if arrows[i].any():
+                greedy = "greedy " + names[int(np.argmax(self.moves @ arrows[i]))]
+            return f"{values} ({greedy})"
+
+        text = cells_as_text(env, say)
+        if self.frame.get_visible():
+            x, y = self.frame.get_xy()
+            text += f"; framed: ({round(x + 0.5)},{round(y + 0.5)})"
+        return text
 
     def update(
         self, Q: np.ndarray, *, highlight: int | None = None, action: int | None = None
@@ -354,9 +505,8 @@ class QView:
         best = own.argmax(axis=1)
         # No arrow where the best value is tied: the greedy choice there is a coin toss.
         undecided = (own == own.max(axis=1, keepdims=True)).sum(axis=1) > 1
-        dx = np.where(undecided, 0.0, np.array([0.0, 0.18, 0.0, -0.18])[best])
-        dy = np.where(undecided, 0.0, np.array([0.18, 0.0, -0.18, 0.0])[best])
-        self.arrows.set_UVC(dx, dy)
+        arrows = np.where(undecided[:, None], 0.0, 0.18 * self.moves[best])
+        self.arrows.set_UVC(arrows[:, 0], arrows[:, 1])
         if highlight is None:
             self.frame.set_visible(False)
             self.taken.set_visible(False)
@@ -365,7 +515,7 @@ class QView:
         self.frame.set_xy((x - 0.5, y - 0.5))
         self.frame.set_visible(True)
         if action is not None:
-            self.taken.set_xy(np.array(_TRIANGLES[action]) + (x, y))
+            self.taken.set_xy(self.triangle_of[action] + (x, y))
         self.taken.set_visible(action is not None)
 
 

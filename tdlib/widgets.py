@@ -14,20 +14,40 @@ import io
 import ipywidgets as widgets
 import numpy as np
 from matplotlib.figure import Figure
+from traitlets import Unicode
 
 from tdlib.algorithms import BY_NAME, CONTROL, PREDICTION, check_hyper, names
 from tdlib.control import record_episode
-from tdlib.plotting import GridView, QView
+from tdlib.plotting import GridView, QView, describe_figure
 from tdlib.prediction import Episode, learn_episode
 from tdlib.rules import TRACE_KINDS, Update, visited_trace
 from tdlib.validation import check_alpha, check_gamma
 
 
+class Picture(widgets.Image):
+    """A PNG image widget whose ``tooltip`` shows: the picture's text alternative.
+
+    ipywidgets 8's views set an element's title from ``tooltip`` only after checking that
+    ``description`` is empty, and the Image model has no ``description``, so a tooltip on
+    a plain Image stops its view from rendering (ipywidgets pull request 3921). This one
+    syncs an empty ``description``.
+    """
+
+    description = Unicode("").tag(sync=True)
+
+    def __init__(self, **kwargs):
+        super().__init__(format="png", **kwargs)
+
+
 def render(figure: Figure, image: widgets.Image) -> None:
-    """Draw ``figure`` as PNG into ``image`` (no output area involved, so nothing is printed)."""
+    """Draw ``figure`` as PNG into ``image`` (no output area involved, so nothing is printed),
+    with the figure as text (``describe_figure``) as the image's tooltip: its text
+    alternative for a screen reader."""
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png")
-    image.value = buffer.getvalue()
+    with image.hold_sync():  # one message to the browser: the picture and its text
+        image.value = buffer.getvalue()
+        image.tooltip = describe_figure(figure)
 
 
 def format_number(x: float) -> str:
@@ -236,7 +256,7 @@ class PredictionStepThrough(StepThrough):
             sliders.append(self.lam_slider)
         for slider in sliders:
             slider.observe(lambda change: self._replay(), names="value")
-        self.image = widgets.Image(format="png")
+        self.image = Picture()
         self.arithmetic = widgets.HTML()
         self.status = widgets.HTML()
         width = 1.6 * env.n_cols + 0.8
@@ -365,7 +385,7 @@ class LivePlot(widgets.VBox):
     ) -> None:
         self.draw, self.controls = draw, dict(controls)
         self.figure = Figure(figsize=figsize, dpi=80)
-        self.image = widgets.Image(format="png")
+        self.image = Picture()
         for control in self.controls.values():
             control.observe(lambda change: self.redraw(), names="value")
         super().__init__([widgets.HBox(list(self.controls.values())), self.image])
@@ -526,7 +546,7 @@ class ControlStepThrough(StepThrough):
             description="Next episode", icon="forward", tooltip="keep Q, new episode"
         )
         self.next_button.on_click(self._next_episode)
-        self.image = widgets.Image(format="png")
+        self.image = Picture()
         self.arithmetic = widgets.HTML()
         self.status = widgets.HTML()
         if self.traced:  # Q and the traces side by side, each a little smaller

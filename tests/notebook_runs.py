@@ -1,4 +1,4 @@
-"""One execution per notebook: nbval's, reused by the widget probes and the site test.
+"""One execution per notebook: nbval's, reused by the widget probes and the site tests.
 
 A pytest plugin (loaded by the root ``conftest.py``). nbval runs each notebook's cells in
 a kernel of its own; right after the last cell, in that same kernel, an item of this
@@ -6,7 +6,9 @@ plugin reads the widgets' state, keeps the executed notebook (the outputs nbval 
 widget state) for ``tests/test_site.py``, and runs the notebook's widget probe (clicks and
 slider moves, ``PROBES``) for ``tests/test_notebook_widgets.py``. Both test files get
 what they need through the fixtures below, which execute a notebook themselves (nbclient)
-only when nbval did not run it in this session (a test file run on its own).
+only when nbval did not run it in this session (a test file run on its own); ``site`` is
+the static edition built once from those executions, for tests/test_site.py and the
+browser's offline and accessibility checks.
 
 Notebooks run before the other tests, so that their executions are there to reuse.
 Under pytest-xdist (``-n 2 --dist loadgroup``, as ``make test`` runs) the notebooks and
@@ -247,3 +249,13 @@ def executed(request):
         return kept
 
     return get
+
+
+@pytest.fixture(scope="session")
+def site(tmp_path_factory, executed) -> Path:
+    """The static edition (``make html``) built from this session's executions."""
+    from tdlib.site import build_site
+
+    out = tmp_path_factory.mktemp("site")
+    build_site(out, executed=lambda path: executed(path).nb)
+    return out

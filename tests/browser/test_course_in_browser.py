@@ -55,6 +55,9 @@ def interact_01(panel) -> None:
     for _ in range(3):
         REDRAW_TIMES.append(click_and_wait_for_redraw(panel, box, step))
     box.get_by_text("U(1,3) <- 0.0 + 0.1 * (-0.04 + 0.9 * (-0.004) - 0.0) = -0.00436").wait_for()
+    # the picture's text alternative (its title) is the grid it shows, in words
+    title = box.locator(":scope > .widget-image").first.get_attribute("title")
+    assert title.startswith("k = 3 of 7") and "(1,3) -0.00436, (2,3) 0.00000" in title, title
     REDRAW_TIMES.append(
         click_and_wait_for_redraw(panel, box, box.locator("button:has-text('Back')").first)
     )
