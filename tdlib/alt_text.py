@@ -43,7 +43,10 @@ def _describing(formatter_class: type) -> type:
                 return data
             from tdlib.plotting import describe_figure
 
-            return data, {"alt": describe_figure(obj)}
+            try:
+                return data, {"alt": describe_figure(obj)}
+            except Exception:  # a figure tdlib cannot put in words is still shown
+                return data
 
     DescribingPNGFormatter.__name__ = f"Describing{formatter_class.__name__}"
     return DescribingPNGFormatter

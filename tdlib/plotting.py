@@ -17,6 +17,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.category import StrCategoryFormatter
 from matplotlib.colors import LinearSegmentedColormap, TwoSlopeNorm
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Rectangle
@@ -56,6 +57,15 @@ def _number(x: float) -> str:
     return f"{x:.3g}"
 
 
+def _x_namer(ax: Axes) -> Callable[[float], str]:
+    """How to write a position on the x axis: a category's name on a categorical axis
+    (``ax.plot(["A", "B"], ...)``), else the number."""
+    formatter = ax.xaxis.get_major_formatter()
+    if isinstance(formatter, StrCategoryFormatter):
+        return lambda x: formatter(x) or _number(x)
+    return _number
+
+
 def describe_axes(ax: Axes) -> str:
     """One Axes as text: its title, and the cells of a world (the values, arrows or
     actions they show), or else its axes' labels, each line's start, end and extremes and
@@ -70,20 +80,21 @@ def describe_axes(ax: Axes) -> str:
         parts.append(f"x: {xlabel or 'unlabelled'}; y: {ylabel or 'unlabelled'}.")
     if ax.get_xscale() == "log" or ax.get_yscale() == "log":
         parts.append(f"({ax.get_xscale()} x, {ax.get_yscale()} y)")
+    at = _x_namer(ax)
     for i, line in enumerate(ax.get_lines()):
-        x, y = (np.asarray(v, dtype=float).ravel() for v in line.get_data())
+        x, y = line.get_xydata().T  # as drawn: categories (state names) at 0, 1, ...
         if y.size == 0 or not np.isfinite(y).any():
             continue
         name = line.get_label() if not line.get_label().startswith("_") else f"line {i + 1}"
         if y.size == 2 and (x[0] == x[1] or y[0] == y[1]):  # axvline, axhline
-            where = f"x = {_number(x[0])}" if x[0] == x[1] else f"y = {_number(y[0])}"
+            where = f"x = {at(x[0])}" if x[0] == x[1] else f"y = {_number(y[0])}"
             parts.append(f"{name}: a rule at {where}.")
             continue
         low, high = np.nanargmin(y), np.nanargmax(y)
         parts.append(
-            f"{name}: {y.size} points, {_number(y[0])} at x = {_number(x[0])} to "
-            f"{_number(y[-1])} at x = {_number(x[-1])}, lowest {_number(y[low])} at "
-            f"x = {_number(x[low])}, highest {_number(y[high])} at x = {_number(x[high])}."
+            f"{name}: {y.size} points, {_number(y[0])} at x = {at(x[0])} to "
+            f"{_number(y[-1])} at x = {at(x[-1])}, lowest {_number(y[low])} at "
+            f"x = {at(x[low])}, highest {_number(y[high])} at x = {at(x[high])}."
         )
     for bars in ax.containers:
         patches = [p for p in getattr(bars, "patches", ()) if p.get_height() != 0]
@@ -91,8 +102,7 @@ def describe_axes(ax: Axes) -> str:
             continue
         label = bars.get_label() if not bars.get_label().startswith("_") else "bars"
         heights = ", ".join(
-            f"{_number(p.get_x() + p.get_width() / 2)}: {_number(p.get_height())}"
-            for p in patches[:40]
+            f"{at(p.get_x() + p.get_width() / 2)}: {_number(p.get_height())}" for p in patches[:40]
         )
         more = f" and {len(patches) - 40} more" if len(patches) > 40 else ""
         parts.append(f"{label} (centre: height): {heights}{more}.")

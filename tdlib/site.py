@@ -158,10 +158,10 @@ def build_site(out: Path, solutions: bool = True, executed=execute) -> list[Path
         "<title>Temporal-Difference learning, by doing it</title>"
         "<style>body{font-family:sans-serif;max-width:46em;margin:3em auto;line-height:1.5}"
         "</style></head>"
-        "<body><h1>Temporal-Difference learning, by doing it</h1>"
+        "<body><main><h1>Temporal-Difference learning, by doing it</h1>"
         "<p>The course's notebooks, executed, with their figures. To step through the updates "
         "and turn the knobs yourself, run them in JupyterLab (<code>make lab</code>).</p>"
-        f"<ul>\n{items}\n</ul>{solution_section}</body></html>\n"
+        f"<ul>\n{items}\n</ul>{solution_section}</main></body></html>\n"
     )
     return [out / f"{stem}.html" for stem, _ in entries + solved]
 

@@ -94,6 +94,32 @@ def test_a_chart_reads_as_its_axes_lines_rules_and_bars():
     assert "counts (centre: height): 1: 3, 2: 4.5." in text
 
 
+def test_categories_on_the_x_axis_read_as_their_names():
+    """Example 6.2's values by state letter, and bars over named actions."""
+    fig, (left, right) = plt.subplots(1, 2)
+    left.plot(list("ABCDE"), [0.2, 0.35, 0.5, 0.65, 0.8], "o-", label="TD")
+    right.bar(["left", "right"], [0.6, 0.4])
+    text = describe_figure(fig)
+    assert "TD: 5 points, 0.2 at x = A to 0.8 at x = E, lowest 0.2 at x = A" in text
+    assert "bars (centre: height): left: 0.6, right: 0.4." in text
+
+
+def test_a_figure_that_cannot_be_described_is_still_shown(monkeypatch):
+    import tdlib.plotting
+
+    shell = InteractiveShell.instance()
+    try:
+        select_figure_formats(shell, {"png"})
+        describe_shown_figures()
+        monkeypatch.setattr(tdlib.plotting, "describe_figure", lambda figure: 1 / 0)
+        fig, ax = plt.subplots()
+        ax.plot([1, 2])
+        data, metadata = shell.display_formatter.format(fig)
+        assert data["image/png"] and "image/png" not in metadata  # no alt, still a picture
+    finally:
+        InteractiveShell.clear_instance()
+
+
 def test_the_q_picture_puts_each_actions_triangle_on_the_side_it_moves_to():
     """FrozenLake numbers its actions LEFT, DOWN, RIGHT, UP, tdlib UP, RIGHT, DOWN, LEFT."""
     for env in (cleaning_robot(), from_gymnasium(gymnasium.make("FrozenLake-v1"))):

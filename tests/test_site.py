@@ -43,6 +43,9 @@ def test_index_lists_the_course_then_the_solutions_in_order(site):
 def test_each_page_shows_its_check_numbers_and_links_to_pages(site, path, name):
     page = (site / f"{name}.html").read_text()
     text = html.unescape(re.sub(r"<[^>]+>", "", page))
+    # an error in showing an output (a figure's formatter, say) is printed, not raised,
+    # so nbval passes the cell: the page shows the traceback
+    assert "Traceback (most recent call last)" not in text, f"{name} shows a traceback"
     for output in check_outputs(path):
         for line in output.strip().splitlines():
             assert line.strip() in text, f"{path.stem}: {line!r} not on the page"
