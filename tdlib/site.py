@@ -156,6 +156,10 @@ def build_site(out: Path, solutions: bool = True, executed=execute) -> list[Path
     (out / "index.html").write_text(
         "<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'>"
         "<title>Temporal-Difference learning, by doing it</title>"
+        # the titles' TeX (such as $\lambda$), typeset as on the pages
+        '<script type="text/x-mathjax-config">MathJax.Hub.Config({tex2jax: {inlineMath: '
+        "[['$','$'], ['\\\\(','\\\\)']], processEscapes: true}, messageStyle: 'none'});"
+        f'</script><script src="{STATIC}/{MATHJAX_URL}"></script>'
         "<style>body{font-family:sans-serif;max-width:46em;margin:3em auto;line-height:1.5}"
         "</style></head>"
         "<body><main><h1>Temporal-Difference learning, by doing it</h1>"

@@ -30,13 +30,15 @@ class Picture(widgets.Image):
     ipywidgets 8's views set an element's title from ``tooltip`` only after checking that
     ``description`` is empty, and the Image model has no ``description``, so a tooltip on
     a plain Image stops its view from rendering (ipywidgets pull request 3921). This one
-    syncs an empty ``description``.
+    syncs an empty ``description``, which is not its trait's default (None), so that the
+    saved widget state keeps it even when defaults are dropped
+    (``get_manager_state(drop_defaults=True)``).
     """
 
-    description = Unicode("").tag(sync=True)
+    description = Unicode(None, allow_none=True).tag(sync=True)
 
     def __init__(self, **kwargs):
-        super().__init__(format="png", **kwargs)
+        super().__init__(format="png", description="", **kwargs)
 
 
 def render(figure: Figure, image: widgets.Image) -> None:

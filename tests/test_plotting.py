@@ -146,7 +146,9 @@ def test_a_step_through_picture_has_its_cells_as_tooltip():
     for _ in range(5):
         widget.step_button.click()
     assert "(3,3) 0.10000" in widget.image.tooltip  # -> the +1 terminal: 0 + 0.1 * (1 - 0)
-    assert widget.image.description == ""  # its view sets the title from the tooltip
+    # its view sets the title from the tooltip only with a description (empty) in the
+    # model's state, also in a state saved without defaults (as tests/notebook_runs saves)
+    assert widget.image.get_state(drop_defaults=True)["description"] == ""
 
 
 def test_a_kernel_that_imports_tdlib_shows_each_figure_with_its_description(exact):
