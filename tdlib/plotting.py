@@ -463,6 +463,7 @@ class QView:
         self.taken = ax.add_patch(
             Polygon(triangles[0], fill=False, lw=2.5, color="navy", visible=False, zorder=6)
         )
+        self.action: int | None = None  # the outlined action (``taken``)
         ax.set_xlim(0.5, env.n_cols + 0.5)
         ax.set_ylim(0.5, env.n_rows + 0.5)
         ax.set_aspect("equal")
@@ -474,7 +475,8 @@ class QView:
 
     def describe(self) -> str:
         """The cells as shown, as text (``cells_as_text``): each action's printed value,
-        the greedy arrow's action, the terminals, and the framed state and action."""
+        the greedy arrow's action where one is drawn, the terminals, and the framed state
+        and action."""
         env, names = self.env, [name.lower() for name in self.env.action_names]
         row = {s: i for i, s in enumerate(self.states)}
         arrows = np.column_stack([self.arrows.U, self.arrows.V])
@@ -489,15 +491,16 @@ class QView:
                 f"{name} {self.texts[len(names) * i + a].get_text()}"
                 for a, name in enumerate(names)
             )
-            greedy = "no single greedy action"
-            if arrows[i].any():
-                greedy = "greedy " + names[int(np.argmax(self.moves @ arrows[i]))]
-            return f"{values} ({greedy})"
+            if not (self.arrows.get_visible() and arrows[i].any()):  # no arrow drawn
+                return values
+            return f"{values} (greedy {names[int(np.argmax(self.moves @ arrows[i]))]})"
 
         text = cells_as_text(env, say)
         if self.frame.get_visible():
             x, y = self.frame.get_xy()
             text += f"; framed: ({round(x + 0.5)},{round(y + 0.5)})"
+            if self.taken.get_visible():
+                text += f", action {names[self.action]}"
         return text
 
     def update(
@@ -527,6 +530,7 @@ class QView:
         if action is not None:
             self.taken.set_xy(self.triangle_of[action] + (x, y))
         self.taken.set_visible(action is not None)
+        self.action = action
 
 
 def plot_q(

@@ -15,6 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from tdlib import dp  # noqa: E402
 from tdlib.alt_text import describe_shown_figures  # noqa: E402
 from tdlib.plotting import (  # noqa: E402
+    QView,
     describe_figure,
     plot_mean_band,
     plot_policy,
@@ -71,10 +72,21 @@ def test_q_reads_as_each_actions_value_and_the_greedy_one(exact):
     s = env.to_state((3, 2))
     values = ", ".join(f"{name.lower()} {Q[s, a]:.3f}" for a, name in enumerate(env.action_names))
     assert f"(3,2) {values} (greedy {env.action_names[int(np.argmax(Q[s]))].lower()})" in text
-    tied = plot_q(env, np.zeros_like(Q)).figure
-    assert "(1,1) up 0.00, right 0.00, down 0.00, left 0.00 (no single greedy action)" in (
-        describe_figure(tied)
-    )
+    tied = plot_q(env, np.zeros_like(Q)).figure  # no arrow is drawn where values tie
+    assert "(1,1) up 0.00, right 0.00, down 0.00, left 0.00, (2,1)" in describe_figure(tied)
+
+
+def test_traces_drawn_without_arrows_read_without_a_greedy_action():
+    env = cleaning_robot()
+    fig, ax = plt.subplots()
+    view = QView(env, ax, arrows=False)
+    E = np.zeros((env.n_states, env.n_actions))
+    s = env.to_state((1, 1))
+    E[s, 2] = 1.0
+    view.update(E, highlight=s, action=2)
+    text = describe_figure(fig)
+    assert "(1,1) up 0.00, right 0.00, down 1.00, left 0.00, (2,1)" in text
+    assert "greedy" not in text and text.endswith("framed: (1,1), action down.")
 
 
 def test_a_chart_reads_as_its_axes_lines_rules_and_bars():
