@@ -40,6 +40,11 @@ def cell_name(env, s: int) -> str:
     return f"({x},{y})"
 
 
+def blocked_name(env, s: int) -> str:
+    """What a cell no episode enters is: ``"obstacle"`` or ``"cliff"``."""
+    return "obstacle" if env.obstacle[s] else "cliff"
+
+
 def cells_as_text(env, say: Callable[[int], str]) -> str:
     """Every cell of a grid world as text, row by row from the top, ``say(s)`` for state
     ``s``: ``"y=3: (1,3) 0.812, (2,3) 0.868, ...; y=2: ..."``."""
@@ -157,10 +162,18 @@ class GridView:
         for s in range(env.n_states):
             x, y = env.to_cell(s)
             if env.blocked[s]:
-                label = "obstacle" if env.obstacle[s] else "cliff"
                 if env.cliff[s]:
                     ax.add_patch(Rectangle((x - 0.5, y - 0.5), 1, 1, color=CLIFF_COLOUR, zorder=2))
-                ax.text(x, y, label, ha="center", va="center", color="white", fontsize=8, zorder=3)
+                ax.text(
+                    x,
+                    y,
+                    blocked_name(env, s),
+                    ha="center",
+                    va="center",
+                    color="white",
+                    fontsize=8,
+                    zorder=3,
+                )
                 continue
             if env.terminal[s]:
                 reward = env.cell_reward[s]
@@ -182,6 +195,8 @@ class GridView:
             )
         )
         (self.path,) = ax.plot([], [], "-o", color="navy", lw=2, ms=4, alpha=0.6, zorder=4)
+        self.highlight: int | None = None  # what ``update`` was last asked to show
+        self.path_states: list[int] = []
         ax.set_xlim(0.5, cols + 0.5)
         ax.set_ylim(0.5, rows + 0.5)
         _CELL_TEXTS[ax] = self.describe
@@ -193,21 +208,16 @@ class GridView:
 
         def say(s: int) -> str:
             if env.blocked[s]:
-                return "obstacle" if env.obstacle[s] else "cliff"
+                return blocked_name(env, s)
             terminal = f"terminal {env.cell_reward[s]:+g} " if env.terminal[s] else ""
             shaded = " (greyed out)" if self.shades[s].get_visible() else ""
             return f"{terminal}{self.texts[s].get_text()}{shaded}"
 
         text = cells_as_text(env, say)
-        if self.frame.get_visible():
-            x, y = self.frame.get_xy()
-            text += f"; framed: ({round(x + 0.5)},{round(y + 0.5)})"
-        xs, ys = self.path.get_data()
-        if len(xs):
-            cells = ", ".join(
-                f"({round(x)},{round(y + PATH_OFFSET)})" for x, y in zip(xs, ys, strict=True)
-            )
-            text += f"; path: {cells}"
+        if self.highlight is not None:
+            text += f"; framed: {cell_name(env, self.highlight)}"
+        if self.path_states:
+            text += "; path: " + ", ".join(cell_name(env, s) for s in self.path_states)
         return text
 
     def update(
@@ -239,7 +249,8 @@ class GridView:
             x, y = env.to_cell(highlight)
             self.frame.set_xy((x - 0.5, y - 0.5))
             self.frame.set_visible(True)
-        cells = np.array([env.to_cell(s) for s in path]).reshape(-1, 2)
+        self.highlight, self.path_states = highlight, [int(s) for s in path]
+        cells = np.array([env.to_cell(s) for s in self.path_states]).reshape(-1, 2)
         self.path.set_data(cells[:, 0], cells[:, 1] - PATH_OFFSET)
 
 
@@ -354,7 +365,7 @@ def plot_policy(
 
     def say(s: int) -> str:
         if env.blocked[s]:
-            return "obstacle" if env.obstacle[s] else "cliff"
+            return blocked_name(env, s)
         if env.terminal[s]:
             return f"terminal {env.cell_reward[s]:+g}"
         return env.action_names[int(policy[s])].lower()
@@ -463,7 +474,10 @@ class QView:
         self.taken = ax.add_patch(
             Polygon(triangles[0], fill=False, lw=2.5, color="navy", visible=False, zorder=6)
         )
-        self.action: int | None = None  # the outlined action (``taken``)
+        # what ``update`` was last asked to show; the greedy action per state, -1 at a tie
+        self.highlight: int | None = None
+        self.action: int | None = None
+        self.greedy = np.full(len(self.states), -1)
         ax.set_xlim(0.5, env.n_cols + 0.5)
         ax.set_ylim(0.5, env.n_rows + 0.5)
         ax.set_aspect("equal")
@@ -479,11 +493,10 @@ class QView:
         and action."""
         env, names = self.env, [name.lower() for name in self.env.action_names]
         row = {s: i for i, s in enumerate(self.states)}
-        arrows = np.column_stack([self.arrows.U, self.arrows.V])
 
         def say(s: int) -> str:
             if env.blocked[s]:
-                return "obstacle" if env.obstacle[s] else "cliff"
+                return blocked_name(env, s)
             if s not in row:
                 return f"terminal {env.cell_reward[s]:+g}"
             i = row[s]
@@ -491,15 +504,14 @@ class QView:
                 f"{name} {self.texts[len(names) * i + a].get_text()}"
                 for a, name in enumerate(names)
             )
-            if not (self.arrows.get_visible() and arrows[i].any()):  # no arrow drawn
+            if not self.arrows.get_visible() or self.greedy[i] < 0:  # no arrow drawn
                 return values
-            return f"{values} (greedy {names[int(np.argmax(self.moves @ arrows[i]))]})"
+            return f"{values} (greedy {names[self.greedy[i]]})"
 
         text = cells_as_text(env, say)
-        if self.frame.get_visible():
-            x, y = self.frame.get_xy()
-            text += f"; framed: ({round(x + 0.5)},{round(y + 0.5)})"
-            if self.taken.get_visible():
+        if self.highlight is not None:
+            text += f"; framed: {cell_name(env, self.highlight)}"
+            if self.action is not None:
                 text += f", action {names[self.action]}"
         return text
 
@@ -518,8 +530,10 @@ class QView:
         best = own.argmax(axis=1)
         # No arrow where the best value is tied: the greedy choice there is a coin toss.
         undecided = (own == own.max(axis=1, keepdims=True)).sum(axis=1) > 1
+        self.greedy = np.where(undecided, -1, best)
         arrows = np.where(undecided[:, None], 0.0, 0.18 * self.moves[best])
         self.arrows.set_UVC(arrows[:, 0], arrows[:, 1])
+        self.highlight, self.action = highlight, (None if highlight is None else action)
         if highlight is None:
             self.frame.set_visible(False)
             self.taken.set_visible(False)
@@ -530,7 +544,6 @@ class QView:
         if action is not None:
             self.taken.set_xy(self.triangle_of[action] + (x, y))
         self.taken.set_visible(action is not None)
-        self.action = action
 
 
 def plot_q(

@@ -18,7 +18,7 @@ from traitlets import Unicode
 
 from tdlib.algorithms import BY_NAME, CONTROL, PREDICTION, check_hyper, names
 from tdlib.control import record_episode
-from tdlib.plotting import GridView, QView, describe_figure
+from tdlib.plotting import GridView, QView, cell_name, describe_figure
 from tdlib.prediction import Episode, learn_episode
 from tdlib.rules import TRACE_KINDS, Update, visited_trace
 from tdlib.validation import check_alpha, check_gamma
@@ -114,11 +114,6 @@ def td_lambda_arithmetic(
             f"{_term(update.delta)} * {format_number(update.trace[s])} = {format_number(after[s])}"
         )
     return lines
-
-
-def _cell_name(env, state: int) -> str:
-    x, y = env.to_cell(state)
-    return f"({x},{y})"
 
 
 class StepThrough(widgets.VBox):
@@ -324,7 +319,7 @@ class PredictionStepThrough(StepThrough):
             self.view.update(
                 self.values[k], highlight=update.state, shaded=shaded, path=states[: k + 1]
             )
-            self._title.set_text(f"k = {k} of {T}: U{_cell_name(env, update.state)} updated")
+            self._title.set_text(f"k = {k} of {T}: U{cell_name(env, update.state)} updated")
             self.arithmetic.value = self._arithmetic_html(update, k)
         self.status.value = self._status_html(k)
         render(self.figure, self.image)
@@ -351,10 +346,10 @@ class PredictionStepThrough(StepThrough):
 
     def _status_html(self, k: int) -> str:
         env, states = self.env, self.episode.states
-        trajectory = " &rarr; ".join(_cell_name(env, s) for s in states[: k + 1])
+        trajectory = " &rarr; ".join(cell_name(env, s) for s in states[: k + 1])
         rows = "".join(
             f"<tr><td>{u.k}</td>"
-            f"<td>{_cell_name(env, u.state)} &rarr; {_cell_name(env, u.next_state)}</td>"
+            f"<td>{cell_name(env, u.state)} &rarr; {cell_name(env, u.next_state)}</td>"
             f"<td>{format_number(u.reward)}</td><td>{format_number(u.new_value)}</td></tr>"
             for u in self.updates[:k]
         )
@@ -406,7 +401,7 @@ class LivePlot(widgets.VBox):
 
 
 def _pair_name(env, state: int, action: int) -> str:
-    return f"Q({_cell_name(env, state)},{env.action_names[action]})"
+    return f"Q({cell_name(env, state)},{env.action_names[action]})"
 
 
 def bootstrapped_term(update: Update, gamma: float) -> float | None:
@@ -434,7 +429,7 @@ def target_text(env, update: Update, algorithm: str, gamma: float) -> str:
     else:
         action = "" if update.next_action is None else env.action_names[update.next_action]
         term = BY_NAME[algorithm].term.format(
-            next=_cell_name(env, update.next_state), next_action=action
+            next=cell_name(env, update.next_state), next_action=action
         )
         term += value
     return f"{format_number(update.reward)} + {format_number(gamma)} * {term}"
@@ -650,7 +645,7 @@ class ControlStepThrough(StepThrough):
             greedy = " or ".join(env.action_names[a] for a in np.flatnonzero(row == row.max()))
             lines.append(
                 f"CUT: a' = {env.action_names[update.next_action]} is exploratory (greedy in "
-                f"{_cell_name(env, update.next_state)}: {greedy}), so every trace is set to 0: "
+                f"{cell_name(env, update.next_state)}: {greedy}), so every trace is set to 0: "
                 "what follows says nothing about the greedy policy"
             )
         return lines
@@ -663,8 +658,8 @@ class ControlStepThrough(StepThrough):
             else env.action_names[update.next_action]
         )
         parts = [
-            f"s = {_cell_name(env, update.state)}, a = {env.action_names[update.action]}, "
-            f"r = {format_number(update.reward)}, s' = {_cell_name(env, update.next_state)}, "
+            f"s = {cell_name(env, update.state)}, a = {env.action_names[update.action]}, "
+            f"r = {format_number(update.reward)}, s' = {cell_name(env, update.next_state)}, "
             f"a' = {nxt}"
         ]
         if BY_NAME[self.algorithm].term.startswith("max") and not update.terminated:
@@ -684,9 +679,9 @@ class ControlStepThrough(StepThrough):
     def _history_html(self, k: int) -> str:
         env = self.env
         rows = "".join(
-            f"<tr><td>{u.k}</td><td>{_cell_name(env, u.state)}</td>"
+            f"<tr><td>{u.k}</td><td>{cell_name(env, u.state)}</td>"
             f"<td>{env.action_names[u.action]}</td>"
-            f"<td>{format_number(u.reward)}</td><td>{_cell_name(env, u.next_state)}</td>"
+            f"<td>{format_number(u.reward)}</td><td>{cell_name(env, u.next_state)}</td>"
             f"<td>{'' if u.next_action is None else env.action_names[u.next_action]}</td>"
             f"<td>{format_number(u.new_value)}</td></tr>"
             for u in self.updates[:k]
